@@ -1,0 +1,1 @@
+"""Sensing-location placement: Randomized Dual Sampling and Boundary Placement."""

@@ -1,0 +1,1 @@
+"""MinMax multiple-TSP routing: SOM, 2-opt, MinMax local search."""

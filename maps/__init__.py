@@ -1,0 +1,1 @@
+"""Maps the project makes itself (generated office floors), shipped as gridplan.data."""
