@@ -1,0 +1,160 @@
+"""The workspace of a map: depot, the free component robots can reach, configuration space.
+
+>>> import numpy as np
+>>> from gridplan.maps import GridMap
+>>> free = np.ones((5, 9), bool); free[:, 4] = False          # two rooms, no door
+>>> ws = make_workspace(GridMap.from_array(free, resolution_m=1.0), depot_xy=(1.5, 2.5))
+>>> ws.depot_rc, ws.n_reachable, ws.n_unreachable_free
+((2, 1), 20, 20)
+"""
+from __future__ import annotations
+
+import dataclasses
+import logging
+import math
+from numbers import Real
+
+import cv2
+import numpy as np
+
+from gridplan.errors import MapError, ParamError
+from gridplan.maps import GridMap
+
+log = logging.getLogger(__name__)
+
+
+@dataclasses.dataclass(frozen=True, eq=False, repr=False)
+class Workspace:
+    """What planning may use on a map; arrays are read-only bool/float (H, W).
+
+    reachable: free cells of the depot's 8-connected free component (the targets to see).
+    cspace: reachable cells with `distance_to_wall_m >= robot_radius_m`, restricted to the
+    depot's 8-connected component of them (where guards and routes may go).
+    distance_to_wall_m: distance from each cell centre to the centre of the nearest blocked
+    cell, in metres (0 on blocked cells; cells outside the map count as blocked). A robot
+    disk on a cell of `cspace` may overlap a wall cell by up to half a cell: add
+    `resolution_m / 2` to the radius for a strict clearance.
+    """
+
+    grid: GridMap
+    depot_rc: tuple[int, int]
+    reachable: np.ndarray
+    cspace: np.ndarray
+    robot_radius_m: float
+    distance_to_wall_m: np.ndarray
+
+    @property
+    def depot_xy(self) -> tuple[float, float]:
+        """World position (metres) of the centre of the depot cell."""
+        x, y = self.grid.cell_to_world(self.depot_rc)
+        return float(x), float(y)
+
+    @property
+    def n_reachable(self) -> int:
+        return int(np.count_nonzero(self.reachable))
+
+    @property
+    def n_cspace(self) -> int:
+        return int(np.count_nonzero(self.cspace))
+
+    @property
+    def n_unreachable_free(self) -> int:
+        """Free cells of the map outside `reachable` (other components, closed rooms, specks)."""
+        return self.grid.n_free - self.n_reachable
+
+    def __repr__(self):
+        return (
+            f"Workspace({self.grid.source!r}, depot_rc={self.depot_rc}, robot_radius_m={self.robot_radius_m:g}, "
+            f"{self.n_reachable} reachable, {self.n_cspace} in cspace, {self.n_unreachable_free} unreachable free)"
+        )
+
+
+def distance_to_wall_m(grid: GridMap) -> np.ndarray:
+    """Euclidean distance (metres, float32) from each cell centre to the nearest blocked cell centre.
+
+    Cells outside the map count as blocked, so a free border cell has distance 1 cell.
+    """
+    padded = cv2.copyMakeBorder(grid.free.view(np.uint8), 1, 1, 1, 1, cv2.BORDER_CONSTANT, value=0)
+    distance_px = cv2.distanceTransform(padded, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)[1:-1, 1:-1]
+    return distance_px * np.float32(grid.resolution_m)
+
+
+def make_workspace(grid: GridMap, depot_xy=None, robot_radius_m: float = 0.0) -> Workspace:
+    """The workspace of `grid` for a robot of radius `robot_radius_m` starting at `depot_xy`.
+
+    `depot_xy` (x, y) in metres, world frame; the depot is the cell holding it. When None,
+    the default depot is the cell farthest from any blocked cell within the largest
+    8-connected component of the configuration space (free cells at least `robot_radius_m`
+    from the nearest blocked cell); ties go to the first cell in row-major order.
+    Free cells outside the depot's component are counted (`n_unreachable_free`) and logged.
+
+    Raises ParamError for a bad radius or a depot outside the map, in a wall or where the
+    robot does not fit; MapError when the robot fits nowhere on the map.
+    """
+    radius_m = _robot_radius(robot_radius_m)
+    clearance_m = distance_to_wall_m(grid)
+    fits = clearance_m >= radius_m
+    fits &= grid.free
+    if not fits.any():
+        raise MapError(
+            f"{grid.source}: the robot (radius {radius_m:g} m) fits nowhere: the widest free space is "
+            f"{float(clearance_m.max()):.3g} m from a wall"
+        )
+    if depot_xy is None:
+        depot_rc = _default_depot(fits, clearance_m)
+    else:
+        depot_rc = _depot_cell(grid, depot_xy, fits, clearance_m, radius_m)
+    reachable = _component_of(grid.free, depot_rc)
+    cspace = _component_of(fits & reachable, depot_rc)
+    for array in (reachable, cspace, clearance_m):
+        array.setflags(write=False)
+    workspace = Workspace(grid, depot_rc, reachable, cspace, radius_m, clearance_m)
+    if workspace.n_unreachable_free:
+        log.warning(
+            "%s: %d free cells are not reachable from the depot %s and are left out",
+            grid.source, workspace.n_unreachable_free, depot_rc,
+        )
+    log.info("%r", workspace)
+    return workspace
+
+
+def _robot_radius(value) -> float:
+    if isinstance(value, bool) or not isinstance(value, Real) or not math.isfinite(value) or value < 0:
+        raise ParamError(f"robot_radius_m must be a finite number >= 0, got {value!r}")
+    return float(value)
+
+
+def _depot_cell(grid, depot_xy, fits, clearance_m, radius_m) -> tuple[int, int]:
+    try:
+        xy = np.asarray(depot_xy, dtype=np.float64)
+    except (TypeError, ValueError):
+        xy = np.empty(0)
+    if xy.shape != (2,) or not np.isfinite(xy).all():
+        raise ParamError(f"depot_xy must be (x, y) in metres, got {depot_xy!r}")
+    rc = grid.world_to_cell(xy)
+    r, c = int(rc[0]), int(rc[1])
+    where = f"{grid.source}: depot_xy {tuple(xy.tolist())} (cell {r}, {c})"
+    if not grid.contains(rc):
+        h, w = grid.shape
+        raise ParamError(f"{where} is outside the {h}x{w} map")
+    if not grid.free[r, c]:
+        raise ParamError(f"{where} is in a wall or unknown space")
+    if not fits[r, c]:
+        raise ParamError(
+            f"{where} is {float(clearance_m[r, c]):.3g} m from a wall, closer than the robot radius {radius_m:g} m"
+        )
+    return r, c
+
+
+def _default_depot(fits: np.ndarray, clearance_m: np.ndarray) -> tuple[int, int]:
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(fits.view(np.uint8), connectivity=8, ltype=cv2.CV_32S)
+    largest = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+    score = np.where(labels == largest, clearance_m, -1.0)
+    r, c = np.unravel_index(int(np.argmax(score)), score.shape)
+    return int(r), int(c)
+
+
+def _component_of(mask: np.ndarray, rc: tuple[int, int]) -> np.ndarray:
+    """The 8-connected component of `mask` that holds cell `rc` (bool, same shape)."""
+    _, labels = cv2.connectedComponents(mask.view(np.uint8), connectivity=8, ltype=cv2.CV_32S)
+    return labels == labels[rc]
