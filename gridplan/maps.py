@@ -162,6 +162,36 @@ def load_map(path, *, resolution_m=None, free_threshold=None, origin=None) -> Gr
     return grid
 
 
+def save_map(grid: GridMap, yaml_path) -> Path:
+    """Write `grid` as a ROS map: a PNG (255 free, 205 unknown, 0 occupied) beside a trinary YAML.
+
+    The PNG takes the YAML's name with `.png`; a map without unknown cells is a 1-bit PNG.
+    Returns the YAML path; `load_map` reads it back to the same cells.
+    """
+    yaml_path = Path(yaml_path)
+    png_path = yaml_path.with_suffix(".png")
+    pixels = np.where(grid.free, 255, 0).astype(np.uint8)
+    has_unknown = grid.unknown is not None and grid.unknown.any()
+    if has_unknown:
+        pixels[grid.unknown] = 205
+    params = [cv2.IMWRITE_PNG_COMPRESSION, 9] + ([] if has_unknown else [cv2.IMWRITE_PNG_BILEVEL, 1])
+    ok, encoded = cv2.imencode(".png", pixels, params)
+    if not ok:
+        raise MapError(f"{png_path}: could not encode the map as PNG")
+    meta = {
+        "image": png_path.name,
+        "mode": "trinary",
+        "resolution": grid.resolution_m,
+        "origin": list(grid.origin),
+        "negate": 0,
+        "occupied_thresh": 0.65,
+        "free_thresh": 0.196,
+    }
+    png_path.write_bytes(encoded.tobytes())
+    yaml_path.write_text(yaml.safe_dump(meta, sort_keys=False, default_flow_style=None))
+    return yaml_path
+
+
 # --- formats -------------------------------------------------------------------------------
 
 
