@@ -254,11 +254,14 @@ def _load_ros_yaml(path: Path) -> GridMap:
         raise MapError(f"{path}: image must be a file name, got {meta['image']!r}")
     image_path = path.parent / meta["image"]
     _check_file(image_path, context=f"{path}: image ")
+    origin = _origin(meta["origin"], path)
+    if origin[2] != 0.0:
+        log.warning("%s: origin yaw %g is stored but not applied (the map stays axis-aligned)", path, origin[2])
     free, unknown = _ros_classify(_read_image(image_path), mode, bool(negate), free_thresh, occupied_thresh)
     return GridMap(
         free=free,
         resolution_m=resolution_m,
-        origin=_origin(meta["origin"], path),
+        origin=origin,
         source=str(path),
         unknown=unknown,
     )

@@ -93,7 +93,8 @@ def make_workspace(grid: GridMap, depot_xy=None, robot_radius_m: float = 0.0) ->
     """
     radius_m = _robot_radius(robot_radius_m)
     clearance_m = distance_to_wall_m(grid)
-    fits = clearance_m >= radius_m
+    # compare in cells, with a little slack, so 7 cells of 0.05 m count as 0.35 m
+    fits = clearance_m / grid.resolution_m >= radius_m / grid.resolution_m - 1e-6
     fits &= grid.free
     if not fits.any():
         raise MapError(

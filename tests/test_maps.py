@@ -199,6 +199,7 @@ def _bad_files(tmp_path):
         "truncated png": tmp_path / "trunc.png",
         "text named png": tmp_path / "text.png",
         "one pixel": tmp_path / "one.png",
+        "zero pixels": tmp_path / "zero.pgm",
         "all blocked": tmp_path / "black.png",
         "not yaml": tmp_path / "bad.yaml",
         "yaml not a mapping": tmp_path / "list.yaml",
@@ -222,6 +223,7 @@ def _bad_files(tmp_path):
     (tmp_path / "trunc.png").write_bytes(good_png[: len(good_png) // 2])
     (tmp_path / "text.png").write_text("this is not an image\n")
     cv2.imwrite(str(tmp_path / "one.png"), np.full((1, 1), 255, np.uint8))
+    (tmp_path / "zero.pgm").write_bytes(b"P5\n0 0\n255\n")
     cv2.imwrite(str(tmp_path / "black.png"), np.zeros((5, 5), np.uint8))
     (tmp_path / "bad.yaml").write_text("image: [unclosed\n  resolution: : 0.05\n")
     (tmp_path / "list.yaml").write_text("- image\n- resolution\n")

@@ -60,6 +60,13 @@ def test_cspace_keeps_cells_far_enough_from_walls():
     assert ws.n_reachable == 49  # targets stay all workspace cells
 
 
+def test_radius_an_exact_multiple_of_the_resolution_fits():
+    """7 cells of 0.05 m are 0.35 m: a cell at that distance is in the cspace despite rounding."""
+    grid = grid_from(["." * 13] * 13, resolution_m=0.05)
+    ws = make_workspace(grid, robot_radius_m=0.35)
+    assert ws.cspace[6, 6] and ws.n_cspace == 1
+
+
 def test_door_narrower_than_robot_cuts_cspace_not_targets():
     """A one-cell door: with a radius of 2 cells the room behind it leaves the cspace."""
     rows = ["#######"] + ["#.....#"] * 5 + ["###.###"] + ["#.....#"] * 5 + ["#######"]
