@@ -133,17 +133,24 @@ def load_map(path, *, resolution_m=None, free_threshold=None, origin=None) -> Gr
       250) and opaque; `resolution_m` default 0.05.
     `resolution_m` and `origin` (x, y[, yaw]) given here override what a file says.
     `free_threshold` (grey level 0-255) applies to bare images only.
-    Every problem raises `MapError` naming the file.
+    A bad file raises `MapError` naming it; a bad keyword value raises `ParamError`.
 
     >>> load_map("no/such/map.yaml")
     Traceback (most recent call last):
     gridplan.errors.MapError: no/such/map.yaml: no such file
     """
     path = Path(path)
-    _check_file(path)
+    try:
+        overrides = {
+            "resolution_m": None if resolution_m is None else _positive_number(resolution_m, "resolution_m", path),
+            "origin": None if origin is None else _origin(origin, path),
+        }
+    except MapError as exc:
+        raise ParamError(str(exc)) from None
     suffix = path.suffix.lower()
     if free_threshold is not None and suffix in (".yaml", ".yml", ".map"):
         raise ParamError(f"free_threshold={free_threshold!r} applies to bare images only, not to {path}")
+    _check_file(path)
     if suffix in (".yaml", ".yml"):
         grid = _load_ros_yaml(path)
     elif suffix == ".map":
@@ -151,11 +158,7 @@ def load_map(path, *, resolution_m=None, free_threshold=None, origin=None) -> Gr
     else:
         threshold = DEFAULT_FREE_THRESHOLD if free_threshold is None else free_threshold
         grid = _load_bare_image(path, _free_threshold(threshold))
-    overrides = {}
-    if resolution_m is not None:
-        overrides["resolution_m"] = _positive_number(resolution_m, "resolution_m", path)
-    if origin is not None:
-        overrides["origin"] = _origin(origin, path)
+    overrides = {key: value for key, value in overrides.items() if value is not None}
     if overrides:
         grid = dataclasses.replace(grid, **overrides)
     log.info("loaded %r", grid)

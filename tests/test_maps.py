@@ -173,6 +173,13 @@ def test_movingai_map(tmp_path):
     assert load_map(path, resolution_m=0.5).resolution_m == 0.5
 
 
+@pytest.mark.parametrize("kwargs", [dict(resolution_m=0), dict(resolution_m="0.05"), dict(origin=(1,)), dict(origin=(0, float("inf")))])
+def test_bad_keyword_values_raise_paramerror(tmp_path, kwargs):
+    cv2.imwrite(str(tmp_path / "p.png"), np.full((2, 2), 255, np.uint8))
+    with pytest.raises(ParamError, match=next(iter(kwargs))):
+        load_map(tmp_path / "p.png", **kwargs)
+
+
 def test_free_threshold_only_for_bare_images(tmp_path):
     with pytest.raises(ParamError, match="bare images"):
         load_map(write_ros(tmp_path, [[254, 254]]), free_threshold=200)
