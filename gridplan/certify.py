@@ -1,0 +1,185 @@
+"""The exact visibility relation and the coverage certificate (the judge of every plan).
+
+Exact definition (ALGORITHMS.md section 2): target cell q is visible from guard cell g iff
+the distance between their centres is <= range and every cell whose interior the
+centre-to-centre segment passes through is free (touching a corner only does not count).
+
+The crossed cells depend only on the offset q - g, so they are enumerated once per offset,
+with exact integer arithmetic, and then checked by table look-up. This module shares no code
+with the ray-casting kernel.
+
+>>> import numpy as np
+>>> free = np.ones((3, 3), bool); free[1, 1] = False
+>>> bool(exact_visible(free, (0, 0), (2, 2), 5.0)), bool(exact_visible(free, (0, 0), (0, 2), 5.0))
+(False, True)
+"""
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+log = logging.getLogger(__name__)
+
+
+def crossed_cells(dr: int, dc: int) -> np.ndarray:
+    """Offsets of the cells whose interior the segment from centre (0, 0) to centre (dr, dc)
+    passes through, start and end cells included, in order (int (L, 2)).
+
+    The segment crosses the grid line between columns at parameters t = (2k - 1) / (2|dc|),
+    k = 1..|dc|, and between rows at t = (2k - 1) / (2|dr|). Scaled by 2|dr||dc| these are
+    integers, so coinciding crossings (through a corner) are merged exactly; the cell between
+    two consecutive crossings is the one holding the midpoint of that stretch.
+
+    >>> crossed_cells(1, 1).tolist()
+    [[0, 0], [1, 1]]
+    >>> crossed_cells(0, 2).tolist()
+    [[0, 0], [0, 1], [0, 2]]
+    """
+    adr, adc = abs(dr), abs(dc)
+    scale = 2 * max(adr, 1) * max(adc, 1)
+    ts = [0, scale]
+    if adc:
+        ts += [(2 * k - 1) * scale // (2 * adc) for k in range(1, adc + 1)]
+    if adr:
+        ts += [(2 * k - 1) * scale // (2 * adr) for k in range(1, adr + 1)]
+    ts = np.unique(np.array(ts, dtype=np.int64))
+    mid = (ts[:-1] + ts[1:]) / (2.0 * scale)
+    rows = np.floor(0.5 + mid * dr).astype(np.int64)
+    cols = np.floor(0.5 + mid * dc).astype(np.int64)
+    return np.stack([rows, cols], axis=1)
+
+
+@dataclass(frozen=True)
+class OffsetTable:
+    """All offsets within a range and, per offset, its crossed cells padded with (0, 0).
+
+    ``index[dr + R, dc + R]`` is the row of offset (dr, dc) in ``cells``, or -1 when the
+    offset is out of range.
+    """
+
+    radius_px: int
+    index: np.ndarray
+    cells: np.ndarray  # (n_offsets, L, 2) int16
+    lengths: np.ndarray  # (n_offsets,) number of crossed cells
+
+
+@lru_cache(maxsize=8)
+def offset_table(range_px: float) -> OffsetTable:
+    """The crossed cells of every offset of length <= range_px (cached per range)."""
+    R = int(np.floor(range_px))
+    index = -np.ones((2 * R + 1, 2 * R + 1), dtype=np.int64)
+    lists = []
+    for dr in range(-R, R + 1):
+        for dc in range(-R, R + 1):
+            if dr * dr + dc * dc <= range_px * range_px:
+                index[dr + R, dc + R] = len(lists)
+                lists.append(crossed_cells(dr, dc))
+    L = max(len(c) for c in lists)
+    cells = np.zeros((len(lists), L, 2), dtype=np.int16)
+    for i, c in enumerate(lists):
+        cells[i, : len(c)] = c
+    lengths = np.array([len(c) for c in lists])
+    return OffsetTable(R, index, cells, lengths)
+
+
+def exact_visible(free: np.ndarray, guard_rc, target_rc, range_px: float) -> bool:
+    """Whether target_rc is visible from guard_rc under the exact definition."""
+    (gr, gc), (tr, tc) = guard_rc, target_rc
+    dr, dc = tr - gr, tc - gc
+    if dr * dr + dc * dc > range_px * range_px:
+        return False
+    cells = crossed_cells(dr, dc) + np.array([gr, gc])
+    H, W = free.shape
+    inside = (cells[:, 0] >= 0) & (cells[:, 0] < H) & (cells[:, 1] >= 0) & (cells[:, 1] < W)
+    return bool(inside.all() and free[cells[:, 0], cells[:, 1]].all())
+
+
+def exact_window(free: np.ndarray, guard_rc, range_px: float) -> np.ndarray:
+    """Exact visibility window (2R+1, 2R+1) of one guard, cells outside the map False."""
+    table = offset_table(range_px)
+    R = table.radius_px
+    padded = np.pad(np.asarray(free, bool), R + 1, constant_values=False)
+    g = np.asarray(guard_rc) + R + 1
+    seen = _check_offsets(padded, g, table, np.flatnonzero(table.index.ravel() >= 0))
+    window = np.zeros((2 * R + 1) ** 2, dtype=bool)
+    window[np.flatnonzero(table.index.ravel() >= 0)] = seen
+    return window.reshape(2 * R + 1, 2 * R + 1)
+
+
+def _check_offsets(padded, g, table: OffsetTable, flat_window_idx: np.ndarray) -> np.ndarray:
+    """Exact test of window cells (flat indices into the (2R+1)^2 window) seen from g."""
+    rows = table.index.ravel()[flat_window_idx]
+    out = np.empty(len(rows), dtype=bool)
+    # process in chunks, trimming each chunk to its longest crossed list
+    order = np.argsort(table.lengths[rows], kind="stable")
+    for start in range(0, len(order), 4096):
+        sel = order[start : start + 4096]
+        L = int(table.lengths[rows[sel]].max())
+        cells = table.cells[rows[sel], :L].astype(np.int64)
+        out[sel] = padded[g[0] + cells[..., 0], g[1] + cells[..., 1]].all(axis=1)
+    return out
+
+
+@dataclass(frozen=True)
+class Certificate:
+    """What the exact definition says the guards see of the targets."""
+
+    n_targets: int
+    n_seen: int
+    unseen_rc: np.ndarray  # (k, 2) target cells no guard sees
+
+    @property
+    def fraction(self) -> float:
+        return 1.0 if self.n_targets == 0 else self.n_seen / self.n_targets
+
+
+def certify(free, targets, guards_rc, range_px: float, *, claimed_windows=None) -> Certificate:
+    """Certify which target cells the guards see, by the exact definition.
+
+    ``claimed_windows`` (optional, (n, 2R+1, 2R+1) bool, e.g. from the fast kernel) says which
+    guard to try first for each target; every target is then checked exactly, first against
+    a guard that claims it and, failing that, against every guard in range.
+
+    >>> free = np.ones((4, 4), bool)
+    >>> certify(free, free, np.array([[1, 1]]), 5.0).fraction
+    1.0
+    """
+    free = np.asarray(free, bool)
+    targets = np.asarray(targets, bool) & free
+    guards = np.asarray(guards_rc, dtype=np.int64).reshape(-1, 2)
+    table = offset_table(range_px)
+    R = table.radius_px
+    H, W = free.shape
+    padded = np.pad(free, R + 1, constant_values=False)
+    todo = targets.copy()
+    in_range_flat = np.flatnonzero(table.index.ravel() >= 0)
+    size = 2 * R + 1
+
+    def sweep(claims_of):
+        for i, (gr, gc) in enumerate(guards):
+            r0, c0 = gr - R, gc - R
+            rs, cs = max(r0, 0), max(c0, 0)
+            re, ce = min(r0 + size, H), min(c0 + size, W)
+            local = np.zeros((size, size), dtype=bool)
+            local[rs - r0 : re - r0, cs - c0 : ce - c0] = todo[rs:re, cs:ce]
+            local &= claims_of(i)
+            flat = np.flatnonzero(local.ravel())
+            if len(flat) == 0:
+                continue
+            flat = flat[table.index.ravel()[flat] >= 0]
+            seen = _check_offsets(padded, (gr + R + 1, gc + R + 1), table, flat)
+            hit = flat[seen]
+            todo[r0 + hit // size, c0 + hit % size] = False
+
+    in_range = np.zeros(size * size, dtype=bool)
+    in_range[in_range_flat] = True
+    in_range = in_range.reshape(size, size)
+    if claimed_windows is not None:
+        sweep(lambda i: claimed_windows[i])
+    sweep(lambda i: in_range)
+    n_targets = int(targets.sum())
+    unseen = np.argwhere(todo)
+    return Certificate(n_targets, n_targets - len(unseen), unseen)

@@ -1,0 +1,58 @@
+"""The exact visibility relation and the coverage certificate."""
+import numpy as np
+
+from gridplan.certify import certify, crossed_cells, exact_visible, exact_window
+
+
+def test_crossed_cells_corner_touch_is_not_a_crossing():
+    """A diagonal through a grid corner crosses only the diagonal cells."""
+    assert crossed_cells(2, 2).tolist() == [[0, 0], [1, 1], [2, 2]]
+    assert crossed_cells(1, 3).tolist() == [[0, 0], [0, 1], [1, 2], [1, 3]]
+
+
+def test_crossed_cells_are_symmetric_under_reversal():
+    """The cells crossed from g to q are those crossed from q to g (visibility is symmetric)."""
+    for dr, dc in [(3, 7), (-4, 5), (6, -1), (0, -5), (5, 5)]:
+        forward = {tuple(c) for c in crossed_cells(dr, dc)}
+        backward = {(dr + r, dc + c) for r, c in crossed_cells(-dr, -dc)}
+        assert forward == backward
+
+
+def test_exact_visible_diagonal_gap_between_touching_walls():
+    """Two blocked cells that only touch at a corner do not block the diagonal between them."""
+    free = np.ones((2, 2), bool)
+    free[0, 1] = free[1, 0] = False
+    assert exact_visible(free, (0, 0), (1, 1), 3.0)
+
+
+def test_exact_window_matches_pairwise_test():
+    rng = np.random.default_rng(0)
+    free = rng.random((9, 11)) > 0.3
+    g = tuple(np.argwhere(free)[0])
+    window = exact_window(free, g, 4.0)
+    for dr in range(-4, 5):
+        for dc in range(-4, 5):
+            t = (g[0] + dr, g[1] + dc)
+            inside = 0 <= t[0] < 9 and 0 <= t[1] < 11
+            want = inside and exact_visible(free, g, t, 4.0)
+            assert window[dr + 4, dc + 4] == want
+
+
+def test_certify_counts_unseen_targets():
+    """Two rooms joined by a wall with no door: one guard sees only its own room."""
+    free = np.ones((5, 11), bool)
+    free[:, 5] = False
+    cert = certify(free, free, np.array([[2, 2]]), 20.0)
+    assert cert.n_targets == 50 and cert.n_seen == 25
+    assert set(map(tuple, cert.unseen_rc)) == {(r, c) for r in range(5) for c in range(6, 11)}
+    both = certify(free, free, np.array([[2, 2], [2, 8]]), 20.0)
+    assert both.fraction == 1.0 and len(both.unseen_rc) == 0
+
+
+def test_certify_uses_claims_only_as_a_hint():
+    """A wrong claim from a kernel does not make a hidden cell certified."""
+    free = np.ones((3, 7), bool)
+    free[:, 3] = False
+    claims = np.ones((1, 13, 13), bool)  # claims everything in range
+    cert = certify(free, free, np.array([[1, 1]]), 6.0, claimed_windows=claims)
+    assert cert.n_seen == 9 and cert.n_targets == 18
