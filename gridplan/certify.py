@@ -68,21 +68,35 @@ class OffsetTable:
 
 @lru_cache(maxsize=8)
 def offset_table(range_px: float) -> OffsetTable:
-    """The crossed cells of every offset of length <= range_px (cached per range)."""
+    """The crossed cells of every offset of length <= range_px (cached per range).
+
+    Offsets with 0 <= dc <= dr are enumerated; the other seven octants are their mirror
+    images (swapping or negating coordinates maps crossed cells onto crossed cells).
+    """
     R = int(np.floor(range_px))
     index = -np.ones((2 * R + 1, 2 * R + 1), dtype=np.int64)
     lists = []
-    for dr in range(-R, R + 1):
-        for dc in range(-R, R + 1):
-            if dr * dr + dc * dc <= range_px * range_px:
-                index[dr + R, dc + R] = len(lists)
-                lists.append(crossed_cells(dr, dc))
+    for dr in range(0, R + 1):
+        for dc in range(0, dr + 1):
+            if dr * dr + dc * dc > range_px * range_px:
+                continue
+            base = crossed_cells(dr, dc)
+            for sr, sc, swap in _SYMMETRIES:
+                cells = base[:, ::-1] if swap else base
+                r, c = (dc, dr) if swap else (dr, dc)
+                r, c = sr * r, sc * c
+                if index[r + R, c + R] < 0:
+                    index[r + R, c + R] = len(lists)
+                    lists.append(cells * np.array([sr, sc]))
     L = max(len(c) for c in lists)
     cells = np.zeros((len(lists), L, 2), dtype=np.int16)
     for i, c in enumerate(lists):
         cells[i, : len(c)] = c
     lengths = np.array([len(c) for c in lists])
     return OffsetTable(R, index, cells, lengths)
+
+
+_SYMMETRIES = [(sr, sc, swap) for swap in (False, True) for sr in (1, -1) for sc in (1, -1)]
 
 
 def exact_visible(free: np.ndarray, guard_rc, target_rc, range_px: float) -> bool:
@@ -102,24 +116,29 @@ def exact_window(free: np.ndarray, guard_rc, range_px: float) -> np.ndarray:
     table = offset_table(range_px)
     R = table.radius_px
     padded = np.pad(np.asarray(free, bool), R + 1, constant_values=False)
-    g = np.asarray(guard_rc) + R + 1
-    seen = _check_offsets(padded, g, table, np.flatnonzero(table.index.ravel() >= 0))
+    flat_offsets = _flat_offsets(table, padded.shape[1])
+    g_flat = (guard_rc[0] + R + 1) * padded.shape[1] + guard_rc[1] + R + 1
+    in_range = np.flatnonzero(table.index.ravel() >= 0)
     window = np.zeros((2 * R + 1) ** 2, dtype=bool)
-    window[np.flatnonzero(table.index.ravel() >= 0)] = seen
+    window[in_range] = _check_offsets(padded.ravel(), g_flat, table, flat_offsets, in_range)
     return window.reshape(2 * R + 1, 2 * R + 1)
 
 
-def _check_offsets(padded, g, table: OffsetTable, flat_window_idx: np.ndarray) -> np.ndarray:
-    """Exact test of window cells (flat indices into the (2R+1)^2 window) seen from g."""
-    rows = table.index.ravel()[flat_window_idx]
+def _flat_offsets(table: OffsetTable, padded_width: int) -> np.ndarray:
+    """The crossed cells of every offset as flat offsets into a map of the given width."""
+    return table.cells[..., 0].astype(np.int64) * padded_width + table.cells[..., 1]
+
+
+def _check_offsets(padded_flat, g_flat, table, flat_offsets, window_idx) -> np.ndarray:
+    """Exact test of window cells (flat indices into the (2R+1)^2 window) seen from g_flat."""
+    rows = table.index.ravel()[window_idx]
     out = np.empty(len(rows), dtype=bool)
-    # process in chunks, trimming each chunk to its longest crossed list
+    # chunks of offsets of similar length, each trimmed to its longest crossed list
     order = np.argsort(table.lengths[rows], kind="stable")
     for start in range(0, len(order), 4096):
         sel = order[start : start + 4096]
         L = int(table.lengths[rows[sel]].max())
-        cells = table.cells[rows[sel], :L].astype(np.int64)
-        out[sel] = padded[g[0] + cells[..., 0], g[1] + cells[..., 1]].all(axis=1)
+        out[sel] = padded_flat[g_flat + flat_offsets[rows[sel], :L]].all(axis=1)
     return out
 
 
@@ -154,6 +173,8 @@ def certify(free, targets, guards_rc, range_px: float, *, claimed_windows=None) 
     R = table.radius_px
     H, W = free.shape
     padded = np.pad(free, R + 1, constant_values=False)
+    padded_flat = padded.ravel()
+    flat_offsets = _flat_offsets(table, padded.shape[1])
     todo = targets.copy()
     in_range_flat = np.flatnonzero(table.index.ravel() >= 0)
     size = 2 * R + 1
@@ -170,7 +191,8 @@ def certify(free, targets, guards_rc, range_px: float, *, claimed_windows=None) 
             if len(flat) == 0:
                 continue
             flat = flat[table.index.ravel()[flat] >= 0]
-            seen = _check_offsets(padded, (gr + R + 1, gc + R + 1), table, flat)
+            g_flat = (gr + R + 1) * padded.shape[1] + gc + R + 1
+            seen = _check_offsets(padded_flat, g_flat, table, flat_offsets, flat)
             hit = flat[seen]
             todo[r0 + hit // size, c0 + hit % size] = False
 
