@@ -1,0 +1,68 @@
+"""Result types of ``solve_minmax``."""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+
+@dataclasses.dataclass(frozen=True)
+class RouteSet:
+    """One pipeline's best seed, and every seed's longest route.
+
+    ``routes[r]``: the point indices robot ``r`` visits, in order, depot excluded (each closed
+    route is depot, ``routes[r]``, depot; an empty list is a robot that stays at the depot).
+    """
+
+    routes: tuple[tuple[int, ...], ...]
+    lengths: np.ndarray          # (m,) closed-route lengths
+    per_seed_longest: np.ndarray  # (S,) longest route of each seed, in the order of ``seeds``
+    best_seed: int
+
+    @property
+    def longest(self) -> float:
+        return float(self.lengths.max())
+
+
+@dataclasses.dataclass(frozen=True)
+class MinMaxResult:
+    """Routes of ``m`` robots from one depot; ``.routes`` etc. are the improved pipeline's.
+
+    ``paper``: SOM + 2-opt (the paper's method); ``improved``: plus MinMax moves between routes.
+    ``lower_bound = max_i 2 * dist(depot, i)``. ``idle_robots``: robots with an empty route.
+    """
+
+    paper: RouteSet
+    improved: RouteSet
+    depot: int
+    seeds: tuple[int, ...]
+    lower_bound: float
+    note: str = ""
+
+    @property
+    def routes(self) -> tuple[tuple[int, ...], ...]:
+        return self.improved.routes
+
+    @property
+    def lengths(self) -> np.ndarray:
+        return self.improved.lengths
+
+    @property
+    def longest(self) -> float:
+        return self.improved.longest
+
+    @property
+    def per_seed_longest(self) -> np.ndarray:
+        return self.improved.per_seed_longest
+
+    @property
+    def best_seed(self) -> int:
+        return self.improved.best_seed
+
+    @property
+    def idle_robots(self) -> int:
+        return sum(1 for r in self.routes if not r)
+
+    def closed_routes(self) -> list[list[int]]:
+        """Each route with the depot at both ends: ``[depot, ..., depot]``."""
+        return [[self.depot, *r, self.depot] for r in self.routes]

@@ -1,0 +1,72 @@
+"""``solve_minmax``: MinMax multiple-TSP routes (SOM + 2-opt, then MinMax local search)."""
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+
+from gridplan.kernels.two_opt import two_opt_routes
+from gridplan.routing import _validate
+from gridplan.routing.local_search import minmax_local_search, route_length
+from gridplan.routing.params import RoutingParams
+from gridplan.routing.result import MinMaxResult, RouteSet
+from gridplan.routing.som_batch import som_routes
+
+log = logging.getLogger(__name__)
+
+
+def _best(routes_per_seed, dist, depot, seeds) -> RouteSet:
+    lengths = np.array([[route_length(r, dist, depot) for r in routes] for routes in routes_per_seed])
+    longest = lengths.max(axis=1)
+    b = int(longest.argmin())
+    return RouteSet(tuple(tuple(int(g) for g in r) for r in routes_per_seed[b]), lengths[b],
+                    longest, seeds[b])
+
+
+def solve_minmax(points, *, depot: int = 0, m: int, seeds=1, distances=None,
+                 params: RoutingParams | None = None) -> MinMaxResult:
+    """Closed routes for ``m`` robots from ``points[depot]`` visiting every other point once,
+    minimising the longest route; best of ``seeds`` SOM runs (one batched JAX call).
+
+    ``points``: (n, 2) coordinates. ``distances``: optional (n, n) path lengths (e.g. geodesic
+    on a map) used instead of Euclidean ones; the SOM then keeps its neurons on shortest paths.
+    ``seeds``: a count (seeds 0..seeds-1) or a sequence of ints.
+
+    >>> import numpy as np
+    >>> pts = np.array([[0., 0.], [2, 0], [2, 1], [-2, 0], [-2, -1]])
+    >>> res = solve_minmax(pts, m=2, seeds=4)
+    >>> sorted(sorted(r) for r in res.routes), round(res.longest, 3)
+    ([[1, 2], [3, 4]], 5.236)
+    """
+    params = params or RoutingParams()
+    xy = _validate.check_points(points)
+    n = len(xy)
+    depot = _validate.check_int("depot", depot, low=0, high=n - 1)
+    m = _validate.check_int("m", m, low=1)
+    seeds = _validate.check_seeds(seeds)
+    if distances is None:
+        dist = np.linalg.norm(xy[:, None, :] - xy[None, :, :], axis=-1)
+    else:
+        dist = _validate.check_distances(distances, n, depot)
+    guards = [i for i in range(n) if i != depot]
+    lower_bound = float(2 * dist[depot, guards].max(initial=0.0))
+
+    if len(guards) <= m:    # one guard per robot meets the lower bound: optimal
+        note = f"{len(guards)} guards for {m} robots: {m - len(guards)} robots stay at the depot"
+        routes = [[g] for g in guards] + [[] for _ in range(m - len(guards))]
+        best = _best([routes] * len(seeds), dist, depot, seeds)
+        return MinMaxResult(best, best, depot, seeds, lower_bound, note if m > len(guards) else "")
+
+    som = som_routes(xy, distances if distances is None else dist, depot=depot, m=m,
+                     seeds=seeds, params=params.som)
+    flat = two_opt_routes([r for routes in som for r in routes], dist, depot)
+    paper = [flat[k * m:(k + 1) * m] for k in range(len(seeds))]
+    improved = [minmax_local_search(routes, dist, depot, params.local_search)[0] for routes in paper]
+    result = MinMaxResult(_best(paper, dist, depot, seeds), _best(improved, dist, depot, seeds),
+                          depot, seeds, lower_bound)
+    if result.idle_robots:
+        result = MinMaxResult(result.paper, result.improved, depot, seeds, lower_bound,
+                              f"{result.idle_robots} of {m} robots stay at the depot")
+    log.info("solve_minmax: n=%d m=%d seeds=%d paper %.4g improved %.4g (lower bound %.4g)",
+             n, m, len(seeds), result.paper.longest, result.longest, lower_bound)
+    return result

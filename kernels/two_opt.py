@@ -1,0 +1,78 @@
+"""2-opt on closed routes through a fixed depot, batched over routes, on a distance matrix (NumPy).
+
+A tour is ``depot, g_1, ..., g_k, depot``. A 2-opt move removes edges ``(t_i, t_{i+1})`` and
+``(t_j, t_{j+1})`` and reverses ``t_{i+1..j}``; the depot stays at both ends. Every step scores
+all ``(i, j)`` pairs of every still-improving tour at once and applies each tour's best move
+(best improvement), until no move shortens any tour by more than ``tol``.
+
+Tours of different lengths share one padded ``(B, K + 2)`` array: tour ``b`` holds its depot,
+``sizes[b]`` guards, then the depot repeated. NumPy was measured against a jitted JAX version
+of the same step on this 2-core CPU and kept: routes are short and the number of steps differs
+a lot between tours, so JAX's padded ``while_loop`` did no better.
+
+Example::
+
+    >>> import numpy as np
+    >>> xy = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], float)
+    >>> d = np.linalg.norm(xy[:, None] - xy[None], axis=-1)
+    >>> two_opt_route([2, 1, 3], d, depot=0)       # the crossing tour 0-2-1-3-0 is untangled
+    [1, 2, 3]
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+def pad_routes(routes, depot: int) -> tuple[np.ndarray, np.ndarray]:
+    """``routes`` (lists of guards) -> padded ``(B, K + 2)`` tours and ``sizes`` ``(B,)``."""
+    sizes = np.array([len(r) for r in routes], dtype=np.int64)
+    width = int(sizes.max(initial=0)) + 2
+    tours = np.full((len(routes), width), depot, dtype=np.int64)
+    for b, r in enumerate(routes):
+        tours[b, 1 : 1 + len(r)] = r
+    return tours, sizes
+
+
+def two_opt_batch(tours: np.ndarray, sizes: np.ndarray, dist: np.ndarray, *, tol: float = 1e-9,
+                  max_steps: int = 100_000) -> np.ndarray:
+    """2-opt every padded tour to a local optimum; returns new tours (same layout)."""
+    tours = tours.copy()
+    n_edges = tours.shape[1] - 1
+    i_idx = np.arange(n_edges)[:, None]
+    j_idx = np.arange(n_edges)[None, :]
+    pos = np.arange(tours.shape[1])
+    active = np.flatnonzero(sizes >= 3)          # fewer than 3 guards: 2-opt cannot help
+    for _ in range(max_steps):
+        if active.size == 0:
+            break
+        t = tours[active]
+        a, b = t[:, :-1], t[:, 1:]
+        edge = dist[a, b]
+        gain = (edge[:, :, None] + edge[:, None, :]
+                - dist[a[:, :, None], a[:, None, :]] - dist[b[:, :, None], b[:, None, :]])
+        valid = (j_idx > i_idx + 1) & (j_idx[None] <= sizes[active][:, None, None])
+        gain = np.where(valid, gain, -np.inf)
+        best = gain.reshape(len(active), -1).argmax(axis=1)
+        improving = gain.reshape(len(active), -1)[np.arange(len(active)), best] > tol
+        if not improving.any():
+            break
+        active, best = active[improving], best[improving]
+        i, j = (best // n_edges)[:, None], (best % n_edges)[:, None]
+        inside = (pos > i) & (pos <= j)
+        src = np.where(inside, i + 1 + j - pos, pos)
+        tours[active] = np.take_along_axis(tours[active], src, axis=1)
+    return tours
+
+
+def two_opt_routes(routes, dist: np.ndarray, depot: int, *, tol: float = 1e-9) -> list[list[int]]:
+    """2-opt each route (a list of guards, depot excluded); returns new lists."""
+    if not routes:
+        return []
+    tours, sizes = pad_routes(routes, depot)
+    tours = two_opt_batch(tours, sizes, dist, tol=tol)
+    return [tours[b, 1 : 1 + s].tolist() for b, s in enumerate(sizes)]
+
+
+def two_opt_route(route, dist: np.ndarray, depot: int, *, tol: float = 1e-9) -> list[int]:
+    """2-opt one route (a list of guards, depot excluded)."""
+    return two_opt_routes([list(route)], dist, depot, tol=tol)[0]

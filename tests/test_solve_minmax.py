@@ -1,0 +1,134 @@
+"""solve_minmax: optimal on tiny instances, valid routes, the distances= path, bad input."""
+import itertools
+
+import numpy as np
+import pytest
+
+from gridplan.errors import ParamError
+from gridplan.routing import LocalSearchParams, RoutingParams, solve_minmax
+from gridplan.routing.local_search import minmax_local_search, route_length
+
+
+def _dist(xy):
+    return np.linalg.norm(xy[:, None] - xy[None], axis=-1)
+
+
+def _brute_force_minmax(d, m):
+    """Exact MinMax optimum, depot 0, by trying every assignment and every order."""
+    guards = range(1, len(d))
+    tsp = {}
+
+    def best_tour(sub):
+        if sub not in tsp:
+            tsp[sub] = min((route_length(p, d, 0) for p in itertools.permutations(sub)), default=0.0)
+        return tsp[sub]
+
+    return min(max(best_tour(tuple(g for g, lab in zip(guards, labels) if lab == r)) for r in range(m))
+               for labels in itertools.product(range(m), repeat=len(d) - 1))
+
+
+def _check_routes(res, n, m, depot, d):
+    visited = sorted(g for r in res.routes for g in r)
+    assert visited == [i for i in range(n) if i != depot]
+    assert len(res.routes) == m
+    for closed in res.closed_routes():
+        assert closed[0] == depot and closed[-1] == depot
+    np.testing.assert_allclose(res.lengths, [route_length(r, d, depot) for r in res.routes])
+    assert res.longest == pytest.approx(res.lengths.max())
+    assert res.longest >= res.lower_bound - 1e-9
+    assert res.improved.longest <= res.paper.longest + 1e-9
+
+
+@pytest.mark.parametrize("instance", range(4))
+def test_improved_hits_brute_force_optimum_on_7_points(instance):
+    """7 points, 2 robots: the improved pipeline finds the exact optimum (Euclidean and matrix)."""
+    xy = np.random.default_rng(instance).random((7, 2))
+    d = _dist(xy)
+    opt = _brute_force_minmax(d, 2)
+    assert solve_minmax(xy, m=2, seeds=8).longest == pytest.approx(opt)
+    assert solve_minmax(xy, m=2, seeds=8, distances=d).longest == pytest.approx(opt)
+
+
+@pytest.mark.parametrize("m", [1, 3])
+def test_routes_visit_every_point_once_from_the_depot(m):
+    """Every point but the depot is on exactly one route; lengths and seeds are consistent."""
+    xy = np.random.default_rng(10 + m).random((20, 2)) * 50
+    res = solve_minmax(xy, depot=5, m=m, seeds=[3, 1, 4, 6])
+    _check_routes(res, 20, m, 5, _dist(xy))
+    assert res.seeds == (3, 1, 4, 6) and res.best_seed in res.seeds
+    assert res.per_seed_longest.shape == (4,)
+    assert res.longest == pytest.approx(res.per_seed_longest.min())
+    assert res.lower_bound == pytest.approx(2 * _dist(xy)[5].max())
+
+
+def test_distances_matrix_is_used_for_lengths():
+    """A graph metric (shortest paths of a sparse graph) drives the routes and their lengths."""
+    rng = np.random.default_rng(2)
+    xy = rng.random((20, 2))
+    w = np.where(rng.random((20, 20)) < 0.3, _dist(xy), np.inf)
+    w = np.minimum(w, w.T)
+    np.fill_diagonal(w, 0.0)
+    for i in range(19):                          # a chain keeps it connected
+        w[i, i + 1] = w[i + 1, i] = min(w[i, i + 1], 1.5 * _dist(xy)[i, i + 1])
+    for k in range(20):                          # Floyd-Warshall
+        w = np.minimum(w, w[:, k:k + 1] + w[k:k + 1, :])
+    res = solve_minmax(xy, m=3, seeds=4, distances=w)
+    _check_routes(res, 20, 3, 0, w)
+
+
+def test_fewer_guards_than_robots_leaves_robots_idle():
+    """2 guards, 5 robots: one guard each, 3 idle robots reported, lower bound met."""
+    xy = np.array([[0.0, 0.0], [3.0, 0.0], [0.0, 1.0]])
+    res = solve_minmax(xy, m=5, seeds=2)
+    assert res.idle_robots == 3 and "3 robots stay at the depot" in res.note
+    assert res.longest == pytest.approx(6.0) == res.lower_bound
+    assert solve_minmax(xy[:1], m=2).routes == ((), ())
+
+
+def test_local_search_balances_two_arms():
+    """Everything on one robot: the MinMax moves hand one arm to the idle robot."""
+    xy = np.array([[0.0, 0.0], [1, 0], [2, 0], [-1, 0], [-2, 0]])
+    routes, lengths = minmax_local_search([[1, 2, 3, 4], []], _dist(xy), 0, LocalSearchParams())
+    assert sorted(lengths) == [4.0, 4.0]
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(m=0), "m must be >= 1"),
+    (dict(m=2.5), "m must be an integer"),
+    (dict(m=True), "m must be an integer"),
+    (dict(m=2, depot=9), "depot"),
+    (dict(m=2, seeds=0), "seeds must be >= 1"),
+    (dict(m=2, seeds=[1, 1]), "distinct"),
+    (dict(m=2, distances=np.zeros((3, 3))), r"shape \(4, 4\)"),
+])
+def test_bad_parameters_raise_param_error(kwargs, match):
+    """Each bad value raises ParamError naming it."""
+    with pytest.raises(ParamError, match=match):
+        solve_minmax(np.random.default_rng(0).random((4, 2)), **kwargs)
+
+
+def test_bad_distances_raise_param_error():
+    """NaN, negative, unreachable (naming the point) and bad points are refused."""
+    xy = np.random.default_rng(0).random((4, 2))
+    d = _dist(xy)
+    for value, match in ((np.nan, "NaN"), (-1.0, "negative")):
+        bad = d.copy()
+        bad[1, 2] = bad[2, 1] = value
+        with pytest.raises(ParamError, match=match):
+            solve_minmax(xy, m=2, distances=bad)
+    bad = d.copy()
+    bad[0, 3] = bad[3, 0] = np.inf
+    with pytest.raises(ParamError, match="point 3 is unreachable"):
+        solve_minmax(xy, m=2, distances=bad)
+    with pytest.raises(ParamError, match="points must have shape"):
+        solve_minmax(xy[:, :1], m=2)
+    with pytest.raises(ParamError, match="not finite"):
+        solve_minmax(np.array([[0.0, 0.0], [np.nan, 1.0]]), m=1)
+
+
+def test_default_params_run():
+    """RoutingParams() with no arguments is what params=None means."""
+    xy = np.random.default_rng(3).random((20, 2))
+    a = solve_minmax(xy, m=3, seeds=4)
+    b = solve_minmax(xy, m=3, seeds=4, params=RoutingParams())
+    assert a.routes == b.routes

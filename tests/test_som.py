@@ -1,0 +1,78 @@
+"""The JAX SOM kernel: equal to the NumPy reference, vmap == single runs, no recompilation."""
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from gridplan.kernels.som import EdgeNeurons, SOMParams, _Graph, make_problem, som_winners
+from gridplan.routing.som_batch import som_batch, som_routes
+from som_reference import som_reference
+
+SHORT = SOMParams(max_epochs=12)   # few epochs: float32 and float64 runs have no near-ties yet
+som_one = jax.jit(som_winners, static_argnames=("m", "params", "mode"))
+
+
+def _instance(n=9, seed=1):
+    xy = np.random.default_rng(seed).random((n, 2)) * 10
+    return xy, np.linalg.norm(xy[:, None] - xy[None], axis=-1)
+
+
+@pytest.mark.parametrize("mode", ["euclidean", "graph"])
+def test_som_matches_numpy_reference(mode):
+    """Same key -> same winners and epoch count as the loop-by-loop float64 reference."""
+    xy, d = _instance()
+    dist = None if mode == "euclidean" else d
+    params = SHORT
+    for seed in range(3):
+        ref_winner, ref_epochs = som_reference(jax.random.key(seed), xy, dist, 0, 2, params, mode)
+        out = som_one(jax.random.key(seed), make_problem(xy, dist, depot=0), m=2,
+                      params=params, mode=mode)
+        assert np.asarray(out.winner).tolist() == [int(w) for w in ref_winner]
+        assert int(out.epochs) == ref_epochs
+
+
+@pytest.mark.parametrize("mode", ["euclidean", "graph"])
+def test_som_vmap_equals_single_seed(mode):
+    """A batch of seeds gives each seed's single-run result."""
+    xy, d = _instance()
+    prob = make_problem(xy, None if mode == "euclidean" else d, depot=0)
+    keys = jax.vmap(jax.random.key)(jnp.arange(4, dtype=jnp.uint32))
+    batch = som_batch(keys, prob, m=2, params=SHORT, mode=mode)
+    for s in range(4):
+        one = som_one(jax.random.key(s), prob, m=2, params=SHORT, mode=mode)
+        np.testing.assert_array_equal(batch.winner[s], one.winner)
+        assert batch.epochs[s] == one.epochs
+
+
+def test_som_second_call_does_not_recompile():
+    """New seeds with the same shapes reuse the compiled SOM."""
+    xy, _ = _instance(20, seed=4)
+    som_routes(xy, None, depot=0, m=3, seeds=[0, 1, 2, 3])
+    compiled = som_batch._cache_size()
+    som_routes(xy + 1.0, None, depot=0, m=3, seeds=[7, 8, 9, 10])
+    assert som_batch._cache_size() == compiled
+
+
+def test_som_converges_and_assigns_distinct_neurons():
+    """On a small instance the distance rule stops the run; each guard has its own neuron."""
+    xy, _ = _instance(20, seed=5)
+    out = som_batch(jax.vmap(jax.random.key)(jnp.arange(4, dtype=jnp.uint32)),
+                    make_problem(xy, None, depot=0), m=3, params=SOMParams(), mode="euclidean")
+    assert bool(out.converged.all()) and int(out.epochs.max()) < SOMParams().max_epochs
+    assert all(len(set(w)) == 19 for w in np.asarray(out.winner).tolist())
+
+
+def test_graph_move_walks_along_the_path():
+    """A graph-mode neuron moved by fraction f toward x is (1 - f) of its distance from x."""
+    rng = np.random.default_rng(6)
+    xy, d = _instance(8, seed=6)
+    prob = make_problem(xy, d, depot=0)
+    shape = (50,)
+    a = jnp.asarray(rng.integers(0, 8, shape), jnp.int32)
+    b = jnp.asarray(rng.integers(0, 8, shape), jnp.int32)
+    nr = EdgeNeurons(a, b, jnp.asarray(rng.random(shape), jnp.float32), prob.dist[a, b])
+    frac = jnp.asarray(rng.random(shape), jnp.float32)
+    for x in range(8):
+        before = _Graph.dist_to(prob, nr, x)
+        after = _Graph.dist_to(prob, _Graph.move(prob, nr, x, frac), x)
+        np.testing.assert_allclose(after, (1 - frac) * before, rtol=1e-5, atol=1e-5)
