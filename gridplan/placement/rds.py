@@ -1,0 +1,106 @@
+"""Randomized Dual Sampling (ALGORITHMS.md section 4; Gonzalez-Banos and Latombe).
+
+Until nothing is uncovered: pick a random cell ``p`` on the border of the uncovered set; draw
+``k`` random configuration-space cells among those that see ``p`` (plus ``p`` itself when it is
+in the configuration space); score all candidates in one batched gains call; keep the best.
+
+The kernel is conservative, so every candidate drawn from the kernel window of ``p`` sees ``p``
+under the exact (symmetric) relation; ``p`` is therefore counted as covered by the new guard
+even where the candidate's own ray fan misses it, and each step covers at least ``p``. A ``p``
+whose kernel window holds no configuration-space cell is dropped (``CoverState.drop``) and left
+to the exact repair, which either covers it or reports it unobservable.
+
+>>> import numpy as np
+>>> from gridplan.maps import GridMap
+>>> from gridplan.placement import place
+>>> room = GridMap.from_array(np.ones((8, 8), bool), resolution_m=1.0)
+>>> place(room, range_m=20.0, method="rds", seed=0).n_guards
+1
+"""
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from gridplan.errors import ParamError
+from gridplan.placement._registry import register
+from gridplan.placement._state import CoverState
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class RDSParams:
+    """k: random candidates per step (the paper's experiments use 50)."""
+
+    k: int = 50
+
+    def __post_init__(self):
+        if isinstance(self.k, bool) or not isinstance(self.k, (int, np.integer)) or self.k < 1:
+            raise ParamError(f"RDSParams.k must be an integer >= 1, got {self.k!r}")
+
+
+def rds_step(state: CoverState, p, rng: np.random.Generator, k: int) -> bool:
+    """One RDS step for the uncovered target ``p``: add the best of ``k`` guards that see it.
+
+    Returns False (and drops ``p``) when the kernel finds no configuration-space cell seeing it.
+    """
+    p = np.asarray(p, dtype=np.int64)
+    R = state.radius_px
+    window_p = state.kernel.windows(p[None])[0]
+    ms, ws = state.clip(p)
+    sees_p = np.zeros_like(window_p)
+    sees_p[ws] = window_p[ws] & state.cspace[ms]
+    cells = state.cells_in_window(p, sees_p)
+    if len(cells) == 0:
+        state.drop(p)
+        return False
+    candidates = cells[rng.choice(len(cells), size=min(k, len(cells)), replace=False)]
+    if state.cspace[p[0], p[1]] and not (candidates == p).all(axis=1).any():
+        candidates = np.vstack([candidates, p[None]])
+    gains, packed = state.kernel.gains(candidates, state.coverage)
+    best = int(np.argmax(gains))
+    guard = candidates[best]
+    window = packed[best]
+    window[tuple(p - guard + R)] = True  # the guard sees p (exact relation, symmetric)
+    state.add_guard(guard, window)
+    return True
+
+
+def random_cell(mask: np.ndarray, rng: np.random.Generator) -> np.ndarray | None:
+    """A uniformly random True cell of ``mask`` as (row, col), or None when there is none."""
+    flat = np.flatnonzero(mask)
+    if len(flat) == 0:
+        return None
+    return np.array(divmod(int(flat[rng.integers(len(flat))]), mask.shape[1]))
+
+
+def cover_by_rds(state: CoverState, rng: np.random.Generator, k: int, region: np.ndarray | None = None) -> int:
+    """RDS steps until the uncovered set (within ``region``, default all) is empty; returns steps."""
+    steps = 0
+    while True:
+        border = state.border if region is None else state.border & region
+        p = random_cell(border, rng)
+        if p is None:
+            return steps
+        rds_step(state, p, rng, k)
+        steps += 1
+
+
+class RDS:
+    """The registry entry for Randomized Dual Sampling."""
+
+    name = "rds"
+    params_type = RDSParams
+
+    def run(self, state: CoverState, params: RDSParams, rng: np.random.Generator) -> dict[str, float]:
+        start = time.perf_counter()
+        steps = cover_by_rds(state, rng, params.k)
+        log.info("rds: %d steps, %d guards, %d dropped", steps, len(state.guards), len(state.deferred))
+        return {"rds": time.perf_counter() - start}
+
+
+register(RDS())
