@@ -1,0 +1,120 @@
+"""Exact line of sight for many segments at once, in integer arithmetic.
+
+Coordinates are *doubled* (row, col) integers so that both cell centres ``(2r+1, 2c+1)`` and
+cell corners (lattice points) ``(2i, 2j)`` are exact. A segment is *free* when every point of
+it lies in a closed free cell: it may cross the interior of free cells only, touch any corner
+and run along an edge that has a free cell on at least one side. This is the visibility rule of
+ALGORITHMS.md section 2 (touching a corner does not count), read for segments that end on
+corners too.
+
+The march steps along the major axis, one unit column (or row) at a time; in each step the
+segment meets at most two cells, found by exact integer floor/ceil. Pairs drop out at their
+first blocked cell, so the cost is the length walked up to the first wall, not the full length.
+"""
+from __future__ import annotations
+
+import numpy as np
+from scipy import ndimage
+
+
+def _march(skip_pad: np.ndarray, y0, x0, y1, x1) -> np.ndarray:
+    """Free flags for x-major segments (|dx| >= |dy|, dx > 0) on a padded skip grid.
+
+    ``skip_pad`` holds, per cell, 0 if blocked, else how many columns the march may advance
+    from it unchecked (Chebyshev clearance - 1, at least 1): every cell the segment can meet
+    in those columns lies inside the cell's clear square.
+    """
+    n = y0.shape[0]
+    ok = np.ones(n, dtype=bool)
+    if n == 0:
+        return ok
+    dx = x1 - x0
+    dy = y1 - y0
+    k_first = x0 // 2
+    k_last = (x1 + 1) // 2 - 1
+    base = y0 * dx  # numerator of 2*y at x = x0, over dx
+    active = np.arange(n)
+    k_now = k_first.copy()
+    while active.size:
+        k = k_now[active]
+        xa = np.maximum(2 * k, x0[active])
+        xb = np.minimum(2 * k + 2, x1[active])
+        d_x, d_y, b = dx[active], dy[active], base[active]
+        na = b + (xa - x0[active]) * d_y
+        nb = b + (xb - x0[active]) * d_y
+        lo = np.minimum(na, nb)
+        hi = np.maximum(na, nb)
+        den = 2 * d_x
+        j_lo = lo // den
+        j_hi = -((-hi) // den) - 1
+        col = k + 1
+        # j_lo..j_hi spans at most two rows; j_hi < j_lo: the segment lies on the grid line
+        # y = j_lo, free if a cell on either side is free
+        on_line = j_hi < j_lo
+        s_lo = skip_pad[j_lo + 1, col]
+        s_hi = skip_pad[np.where(on_line, j_lo - 1, j_hi) + 1, col]
+        skip = np.maximum(s_lo, s_hi)  # each free cell's clear square covers the next skip
+        bad = (skip == 0) | (~on_line & (np.minimum(s_lo, s_hi) == 0))
+        ok[active[bad]] = False
+        k_next = k + skip
+        k_now[active] = k_next
+        active = active[~bad & (k_next <= k_last[active])]
+    return ok
+
+
+def segments_free_doubled(skip_pad: np.ndarray, skip_pad_t: np.ndarray,
+                          a2: np.ndarray, b2: np.ndarray) -> np.ndarray:
+    """Free flags for segments ``a2[i] -> b2[i]`` given in doubled (row, col) integers.
+
+    ``skip_pad``, ``skip_pad_t``: from :func:`pad_blocked`; the transpose serves the steep
+    (row-major) segments.
+    """
+    a2 = np.asarray(a2, dtype=np.int64).reshape(-1, 2)
+    b2 = np.asarray(b2, dtype=np.int64).reshape(-1, 2)
+    dy = b2[:, 0] - a2[:, 0]
+    dx = b2[:, 1] - a2[:, 1]
+    ok = np.ones(a2.shape[0], dtype=bool)
+    x_major = np.abs(dx) >= np.abs(dy)
+    for mask, grid, (iy, ix) in ((x_major, skip_pad, (0, 1)), (~x_major, skip_pad_t, (1, 0))):
+        idx = np.nonzero(mask & ((dx != 0) | (dy != 0)))[0]
+        p, q = a2[idx], b2[idx]
+        flip = q[:, ix] < p[:, ix]
+        p, q = np.where(flip[:, None], q, p), np.where(flip[:, None], p, q)
+        ok[idx] = _march(grid, p[:, iy], p[:, ix], q[:, iy], q[:, ix])
+    # a zero-length segment is free when its point is: cell centres are checked by the caller
+    return ok
+
+
+def pad_blocked(free: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The march's skip grid (see ``_march``) with a one-cell blocked border, and its
+    contiguous transpose."""
+    padded = np.zeros((free.shape[0] + 2, free.shape[1] + 2), dtype=bool)
+    padded[1:-1, 1:-1] = free
+    clear = ndimage.distance_transform_cdt(padded, metric="chessboard")
+    skip = np.where(padded, np.maximum(clear - 1, 1), 0).astype(np.int32)
+    return skip, np.ascontiguousarray(skip.T)
+
+
+def segments_free(free: np.ndarray, p_rc: np.ndarray, q_rc: np.ndarray) -> np.ndarray:
+    """Whether each segment ``p_rc[i] -> q_rc[i]`` (float (row, col), cell centre = r + 0.5)
+    stays in closed free cells of ``free``. Endpoints must be multiples of 0.5.
+
+    >>> free = np.ones((3, 3), bool); free[1, 1] = False
+    >>> segments_free(free, [[0.5, 0.5], [0.5, 0.5]], [[2.5, 2.5], [0.5, 2.5]]).tolist()
+    [False, True]
+    """
+    p2 = np.rint(np.asarray(p_rc, dtype=float).reshape(-1, 2) * 2).astype(np.int64)
+    q2 = np.rint(np.asarray(q_rc, dtype=float).reshape(-1, 2) * 2).astype(np.int64)
+    skip, skip_t = pad_blocked(np.asarray(free, dtype=bool))
+    ok = segments_free_doubled(skip, skip_t, p2, q2)
+    # endpoints themselves: a point in the map and in a closed free cell
+    for e in (p2, q2):
+        rows = np.stack([(e[:, 0] - 1) // 2, e[:, 0] // 2])  # cells whose closure holds it
+        cols = np.stack([(e[:, 1] - 1) // 2, e[:, 1] // 2])
+        in_free = np.zeros(e.shape[0], dtype=bool)
+        for r in rows:
+            for c in cols:
+                in_free |= skip[np.clip(r + 1, 0, skip.shape[0] - 1),
+                                np.clip(c + 1, 0, skip.shape[1] - 1)] > 0
+        ok &= in_free
+    return ok

@@ -1,0 +1,166 @@
+"""Collision-free any-angle path lengths between points of the configuration space.
+
+The method: a visibility graph whose nodes are the points and the convex corners of the
+blocked region (lattice points where one of the four cells is blocked, or two diagonal ones),
+with an edge wherever the straight segment is free (:func:`gridplan._los`: it stays in closed
+free cells; touching a corner is allowed) and taut at its corner ends; then Dijkstra from every
+point (``scipy.sparse.csgraph``). Every length is the length of the polyline that ``path``
+returns, and every segment of it is checked exactly, in integer arithmetic.
+
+Accuracy: with all corners (``max_corners`` not reached, ``exact`` True) the lengths are the
+true shortest paths in the union of closed free cells between the cell centres. Noisy scan maps
+have tens of thousands of corners; then the most convex corner of each g x g tile is kept
+(g the smallest that fits ``max_corners``) and the lengths are upper bounds, measured in
+``bench/RESULTS.md`` (section *Geodesic distances*) against the exact graph. A pair that the
+reduced graph cannot connect although the cells are 8-connected gets an 8-connected grid path,
+string-pulled (``fallback`` pairs).
+
+>>> free = np.ones((5, 5), bool); free[1:, 2] = False
+>>> res = distance_matrix(free, [[2, 0], [2, 4]])
+>>> round(float(res.lengths_px[0, 1]), 3)  # around the wall, bending at (1, 2) and (1, 3)
+5.243
+>>> res.path(0, 1).tolist()
+[[2.5, 0.5], [1.0, 2.0], [1.0, 3.0], [2.5, 4.5]]
+"""
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import ndimage
+from scipy.sparse import csgraph
+
+from gridplan._corners import find_corners
+from gridplan._fallback import grid_path
+from gridplan._los import pad_blocked
+from gridplan._visgraph import build_graph
+from gridplan.errors import GridplanError, ParamError
+
+log = logging.getLogger(__name__)
+
+EXACT_MAX_CORNERS = 3000
+DEFAULT_RADIUS_PX = 64.0
+
+
+@dataclass(frozen=True)
+class GeodesicResult:
+    """All-pairs lengths (cells) and the paths behind them.
+
+    ``lengths_px[i, j]``: length of ``path(i, j)``; symmetric, 0 on the diagonal, ``inf`` where
+    unreachable. ``exact``: every corner was used, so the lengths are true shortest paths.
+    ``n_corners``: corners in the graph. ``fallback``: pairs (i < j) routed on the grid.
+    """
+
+    lengths_px: np.ndarray
+    points_rc: np.ndarray
+    exact: bool
+    n_corners: int
+    fallback: tuple[tuple[int, int], ...]
+    _nodes_rc: np.ndarray = field(repr=False)
+    _pred: np.ndarray = field(repr=False)
+    _source_of: np.ndarray = field(repr=False)
+    _extra: dict = field(repr=False)
+
+    def path(self, i: int, j: int) -> np.ndarray:
+        """Polyline (float (k, 2), (row, col), cell centre = r + 0.5) from point i to point j;
+        empty (0, 2) when unreachable."""
+        n = self.points_rc.shape[0]
+        if not (0 <= i < n and 0 <= j < n):
+            raise ParamError(f"point index ({i}, {j}) out of range for {n} points")
+        if not np.isfinite(self.lengths_px[i, j]):
+            return np.zeros((0, 2))
+        a, b = sorted((int(i), int(j)))
+        if (a, b) in self._extra:
+            poly = self._extra[(a, b)]
+        else:
+            src, dst = self._source_of[a], self._source_of[b]
+            chain = [dst]
+            while chain[-1] != src:
+                chain.append(self._pred[src, chain[-1]])
+            poly = self._nodes_rc[chain[::-1]]
+        return poly.copy() if a == i else poly[::-1].copy()
+
+
+def _check_inputs(cspace, points_rc):
+    free = np.asarray(cspace)
+    if free.ndim != 2 or free.dtype != bool:
+        raise GridplanError(f"cspace must be a 2-D bool array, got {free.dtype} {free.shape}")
+    pts = np.asarray(points_rc)
+    if pts.ndim != 2 or pts.shape[1] != 2 or not np.issubdtype(pts.dtype, np.integer):
+        raise GridplanError(f"points_rc must be int (n, 2), got {pts.dtype} {pts.shape}")
+    h, w = free.shape
+    outside = (pts[:, 0] < 0) | (pts[:, 0] >= h) | (pts[:, 1] < 0) | (pts[:, 1] >= w)
+    if outside.any():
+        k = int(np.argmax(outside))
+        raise GridplanError(f"point {k} at {pts[k].tolist()} is outside the {h}x{w} map")
+    on_blocked = ~free[pts[:, 0], pts[:, 1]]
+    if on_blocked.any():
+        k = int(np.argmax(on_blocked))
+        raise GridplanError(f"point {k} at {pts[k].tolist()} is on a blocked cell")
+    return free, pts.astype(np.int64)
+
+
+def distance_matrix(cspace, points_rc, *, corner_radius_px: float | None = None
+                    ) -> GeodesicResult:
+    """Shortest collision-free any-angle path lengths (cells) between all pairs of points.
+
+    ``cspace``: bool (H, W), True where the robot may be; ``points_rc``: int (n, 2) free cells.
+    ``corner_radius_px``: corners are joined only within this distance (points also to their
+    nearest corners); ``inf`` joins every pair (exact, cost grows with corners squared).
+    Default: ``inf`` up to ``EXACT_MAX_CORNERS`` corners, else ``DEFAULT_RADIUS_PX``.
+    See the module docstring for the method and its accuracy.
+    """
+    free, pts = _check_inputs(cspace, points_rc)
+    if corner_radius_px is not None and not corner_radius_px > 0:
+        raise ParamError(f"corner_radius_px must be > 0, got {corner_radius_px}")
+    uniq, source_of = np.unique(pts, axis=0, return_inverse=True)
+    source_of = source_of.ravel()
+    corners = find_corners(free)
+    if corner_radius_px is None:
+        exact_ok = corners.ij.shape[0] <= EXACT_MAX_CORNERS
+        corner_radius_px = np.inf if exact_ok else DEFAULT_RADIUS_PX
+    exact = not np.isfinite(corner_radius_px)
+    blocked, blocked_t = pad_blocked(free)
+    xy2, graph = build_graph(blocked, blocked_t, 2 * uniq + 1, corners, corner_radius_px)
+    dist, pred = csgraph.dijkstra(graph, directed=False, indices=np.arange(len(uniq)),
+                                  return_predecessors=True)
+    nodes_rc = xy2 / 2.0
+    lengths = _tree_consistent(dist[:, : len(uniq)], source_of)
+    extra = {}
+    if not exact:
+        extra = _repair_disconnected(free, pts, lengths)
+    return GeodesicResult(lengths, pts, exact, int(corners.ij.shape[0]),
+                          tuple(sorted(extra)), nodes_rc, pred.astype(np.int32),
+                          source_of, extra)
+
+
+def _tree_consistent(dist_uu, source_of):
+    """Lengths read from the tree of the smaller point index, so that ``path`` matches them."""
+    n = source_of.size
+    a, b = np.triu_indices(n, 1)
+    ua, ub = source_of[a], source_of[b]
+    val = np.where(ua == ub, 0.0, dist_uu[ua, ub])
+    out = np.zeros((n, n))
+    out[a, b] = val
+    out[b, a] = val
+    return out
+
+
+def _repair_disconnected(free, pts, lengths):
+    """Grid paths for pairs in one 8-connected component that the reduced graph left apart."""
+    labels, _ = ndimage.label(free, structure=np.ones((3, 3)))
+    lab = labels[pts[:, 0], pts[:, 1]]
+    missing = ~np.isfinite(lengths) & (lab[:, None] == lab[None, :])
+    extra = {}
+    for i in np.unique(np.nonzero(missing)[0]):
+        targets = [j for j in np.nonzero(missing[i])[0] if j > i]
+        if not targets:
+            continue
+        for j, poly in zip(targets, grid_path(free, pts[i], pts[targets])):
+            length = float(np.hypot(*np.diff(poly, axis=0).T).sum())
+            lengths[i, j] = lengths[j, i] = length
+            extra[(int(i), int(j))] = poly
+    if extra:
+        log.info("geodesic: %d pairs routed on the grid (reduced corner set)", len(extra))
+    return extra
