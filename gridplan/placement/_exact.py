@@ -13,12 +13,12 @@ uncovered as crumbs and each costs an RDS step of its own.
 """
 from __future__ import annotations
 
+import cv2
 import numpy as np
-from scipy import ndimage
 
 from gridplan.certify import offset_table
 
-_EIGHT = np.ones((3, 3), dtype=bool)
+_EIGHT = np.ones((3, 3), dtype=np.uint8)
 
 
 def pad_free(free: np.ndarray, range_px: float) -> np.ndarray:
@@ -50,7 +50,7 @@ def complete_window(padded_free: np.ndarray, guard_rc, window: np.ndarray, range
     tried = window.copy()
     front = window
     while True:
-        ring = ndimage.binary_dilation(front, _EIGHT) & local_free & ~tried
+        ring = cv2.dilate(front.view(np.uint8), _EIGHT).view(bool) & local_free & ~tried
         if not ring.any():
             return window
         tried |= ring

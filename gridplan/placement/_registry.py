@@ -2,7 +2,7 @@
 
 >>> import gridplan.placement
 >>> sorted(METHODS)
-['rds']
+['bp', 'rds']
 """
 from __future__ import annotations
 

@@ -1,0 +1,53 @@
+"""Shortest collision-free grid path from a cell to the nearest guard, in a window around it.
+
+BP's external-region rule needs "the guard nearest to p by path length and the shortest path
+from it to p", but only the path's last straight segment. ``last_segment_to_nearest_guard``
+runs a geometric minimum-cost path (scikit-image ``MCP_Geometric``, 8-connected, diagonal
+cost sqrt 2) from ``p`` over configuration-space cells of a window, stops at the first guard
+reached, and string-pulls the end: ``v(n-1)`` is the farthest cell along the path from ``p``
+whose straight segment to ``p`` is free.
+
+>>> import numpy as np
+>>> cspace = np.ones((5, 7), bool); cspace[1:, 3] = False
+>>> last_segment_to_nearest_guard(cspace, (4, 6), np.array([[4, 0]]), radius_px=6).tolist()
+[1, 4]
+"""
+from __future__ import annotations
+
+import numpy as np
+from skimage.graph import MCP_Geometric
+
+from gridplan.certify import exact_visible
+
+
+def last_segment_to_nearest_guard(cspace: np.ndarray, p, guards_rc: np.ndarray, radius_px: int):
+    """The vertex v(n-1) (int (2,), map cell) before ``p`` on the shortest path from the
+    nearest guard (by path length, searched within ``radius_px`` of ``p``) to ``p``; None when
+    no guard is reachable in that window or ``p`` is not in ``cspace``."""
+    H, W = cspace.shape
+    pr, pc = int(p[0]), int(p[1])
+    if not cspace[pr, pc] or len(guards_rc) == 0:
+        return None
+    r0, r1 = max(pr - radius_px, 0), min(pr + radius_px + 1, H)
+    c0, c1 = max(pc - radius_px, 0), min(pc + radius_px + 1, W)
+    local = cspace[r0:r1, c0:c1]
+    g = np.asarray(guards_rc, dtype=np.int64) - (r0, c0)
+    inside = (g[:, 0] >= 0) & (g[:, 0] < r1 - r0) & (g[:, 1] >= 0) & (g[:, 1] < c1 - c0)
+    g = g[inside]
+    g = g[local[g[:, 0], g[:, 1]]] if len(g) else g
+    if len(g) == 0:
+        return None
+    mcp = MCP_Geometric(np.where(local, 1.0, np.inf))
+    costs, _ = mcp.find_costs([(pr - r0, pc - c0)], ends=[tuple(x) for x in g], find_all_ends=False)
+    reached = g[np.isfinite(costs[g[:, 0], g[:, 1]])]
+    if len(reached) == 0:
+        return None
+    nearest = reached[int(np.argmin(costs[reached[:, 0], reached[:, 1]]))]
+    path = np.asarray(mcp.traceback(tuple(nearest)))  # from p to the guard
+    start = path[0]
+    last = path[1] if len(path) > 1 else path[0]
+    for cell in path[1:]:
+        if not exact_visible(local, start, cell, np.inf):
+            break
+        last = cell
+    return last + (r0, c0)

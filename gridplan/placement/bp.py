@@ -1,0 +1,165 @@
+"""Boundary Placement (ALGORITHMS.md section 5; paper section 2.2).
+
+1. Cover boundary: the contour (opencv) of ``D >= d_b``, ``D`` the distance to the nearest
+   wall; internal regions are the components of ``D > d_b`` inside it, external ones the rest.
+2. Boundary: random uncovered boundary cells become guards until the boundary is covered.
+3. Internal regions, one by one (a part that splits off is covered on its own): small ones
+   (area below ``small_region_factor * pi * range^2``) get one guard seeing them close to
+   their two nearest guards; large ones the 2d-circle/arc rule.
+4. External regions: large ones as in 3; small ones the shortest-path rule.
+Then ``place`` certifies exactly and repairs. Whenever a rule has no proposal or makes no
+progress on a region, one RDS step on a border cell of the region does (it always covers at
+least that cell).
+
+>>> import numpy as np
+>>> from gridplan.maps import GridMap
+>>> from gridplan.placement import place
+>>> hall = GridMap.from_array(np.ones((20, 60), bool), resolution_m=0.1)
+>>> p = place(hall, range_m=1.0, method="bp", seed=0)
+>>> p.coverage_fraction, list(p.phase_s)[:4]
+(1.0, ['setup', 'boundary', 'internal', 'external'])
+"""
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass
+from numbers import Real
+
+import cv2
+import numpy as np
+
+from gridplan.errors import ParamError
+from gridplan.placement._bp_rules import arc_rule, path_rule, small_region_rule
+from gridplan.placement._regions import components
+from gridplan.placement._registry import register
+from gridplan.placement._state import CoverState, border_of
+from gridplan.placement.rds import cover_by_rds, random_cell, rds_step
+
+log = logging.getLogger(__name__)
+
+DEFAULT_MAX_D_B_M = 2.0
+
+
+@dataclass(frozen=True)
+class BPParams:
+    """d_b_m: cover-boundary offset in metres (None: min(range / 2, 2.0 m)).
+    small_region_factor: a region is small below ``factor * pi * range^2`` (0.25: pi d^2 / 4).
+    k: candidates of the small-region rule and of the RDS fallback and repair.
+    segment_samples: cells scored along the last path segment (external rule)."""
+
+    d_b_m: float | None = None
+    small_region_factor: float = 0.25
+    k: int = 50
+    segment_samples: int = 32
+
+    def __post_init__(self):
+        if self.d_b_m is not None and (
+            isinstance(self.d_b_m, bool) or not isinstance(self.d_b_m, Real)
+            or not math.isfinite(self.d_b_m) or self.d_b_m <= 0
+        ):
+            raise ParamError(f"BPParams.d_b_m must be None or a finite number > 0, got {self.d_b_m!r}")
+        if isinstance(self.small_region_factor, bool) or not isinstance(self.small_region_factor, Real) or not (
+            0 <= self.small_region_factor < math.inf
+        ):
+            raise ParamError(f"BPParams.small_region_factor must be a finite number >= 0, got {self.small_region_factor!r}")
+        for name in ("k", "segment_samples"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+                raise ParamError(f"BPParams.{name} must be an integer >= 1, got {value!r}")
+
+    def d_b_for(self, range_m: float) -> float:
+        """The offset in metres for a sensing range."""
+        return min(range_m / 2.0, DEFAULT_MAX_D_B_M) if self.d_b_m is None else float(self.d_b_m)
+
+
+def cover_boundary(reachable: np.ndarray, distance_px: np.ndarray, d_b_px: float):
+    """(boundary, internal): the contour cells of ``D >= d_b`` and the cells inside it."""
+    inside = reachable & (distance_px >= d_b_px - 1e-6)
+    contours, _ = cv2.findContours(inside.astype(np.uint8), cv2.RETR_LIST, cv2.CHAIN_APPROX_NONE)
+    drawn = np.zeros(inside.shape, dtype=np.uint8)
+    cv2.drawContours(drawn, contours, -1, 1, thickness=1)
+    boundary = drawn.view(bool) & inside
+    return boundary, inside & ~boundary
+
+
+def _cover_boundary_cells(state: CoverState, boundary: np.ndarray, rng: np.random.Generator) -> None:
+    """Random uncovered boundary cells become guards until none is left.
+
+    Taking the next uncovered cell of one random permutation is the same as drawing a random
+    uncovered cell each time; windows are computed 32 at a time ahead of use.
+    """
+    cells = np.argwhere(boundary & state.cspace)
+    cells = cells[rng.permutation(len(cells))]
+    i = 0
+    while i < len(cells):
+        batch = []
+        while i < len(cells) and len(batch) < 32:
+            if state.uncovered[cells[i, 0], cells[i, 1]]:
+                batch.append(cells[i])
+            i += 1
+        if not batch:
+            return
+        for cell, window in zip(batch, state.kernel.windows(np.array(batch))):
+            if state.uncovered[cell[0], cell[1]]:
+                state.add_guard(cell, window)
+
+
+def _cover_regions(state: CoverState, phase_mask: np.ndarray, rng, params: BPParams, *, external: bool) -> None:
+    """Cover the uncovered cells of ``phase_mask`` region by region (parts that split off are
+    pushed back and covered on their own)."""
+    small_area = params.small_region_factor * math.pi * state.range_px**2
+    stack = components(state.uncovered & phase_mask)
+    stack = [stack[i] for i in rng.permutation(len(stack))]
+    while stack:
+        region = stack.pop()
+        region.mask &= state.uncovered[region.box]
+        parts = components(region.mask, region.r0, region.c0)
+        if len(parts) != 1:
+            stack.extend(parts)
+            continue
+        before = region.area
+        if before >= small_area:
+            placed = arc_rule(state, region, rng)
+        elif external:
+            placed = path_rule(state, region, rng, params.segment_samples)
+        else:
+            placed = small_region_rule(state, region, rng, params.k)
+        if not placed or np.count_nonzero(region.mask & state.uncovered[region.box]) == before:
+            border = np.zeros(state.shape, dtype=bool)
+            border[region.box] = border_of(region.mask)
+            rds_step(state, random_cell(border, rng), rng, params.k)
+        stack.append(region)
+
+
+class BP:
+    """The registry entry for Boundary Placement."""
+
+    name = "bp"
+    params_type = BPParams
+
+    def run(self, state: CoverState, params: BPParams, rng: np.random.Generator) -> dict[str, float]:
+        res = state.workspace.grid.resolution_m
+        d_b_px = params.d_b_for(state.range_px * res) / res
+        phase_s = {}
+        start = time.perf_counter()
+        distance_px = state.workspace.distance_to_wall_m / res
+        boundary, internal = cover_boundary(state.targets, distance_px, d_b_px)
+        _cover_boundary_cells(state, boundary, rng)
+        n_boundary = len(state.guards)
+        phase_s["boundary"] = time.perf_counter() - start
+        start = time.perf_counter()
+        _cover_regions(state, internal, rng, params, external=False)
+        n_internal = len(state.guards) - n_boundary
+        phase_s["internal"] = time.perf_counter() - start
+        start = time.perf_counter()
+        _cover_regions(state, state.targets & ~internal, rng, params, external=True)
+        cover_by_rds(state, rng, params.k)  # nothing should be left; a safety net
+        phase_s["external"] = time.perf_counter() - start
+        log.info("bp: d_b %.1f px; %d boundary, %d internal, %d external guards, %d dropped", d_b_px,
+                 n_boundary, n_internal, len(state.guards) - n_boundary - n_internal, len(state.deferred))
+        return phase_s
+
+
+register(BP())
