@@ -1,0 +1,239 @@
+"""The ``gridplan`` command: a thin shell over the library.
+
+    gridplan plan [MAP] [--range 3] [--robots 3] [--start X,Y] ... [--out DIR]
+    gridplan info MAP
+    gridplan sweep SWEEP.yaml [--results DIR] [--workers 2] [--scheduler tcp://host:port]
+    gridplan report RESULTS_DIR [--out DIR]
+
+Bad input ends with one line naming the problem on stderr, exit status 2, and no files.
+"""
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from gridplan.errors import GridplanError
+
+EXIT_BAD_INPUT = 2
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports a usage error as one line and exit status 2."""
+
+    def error(self, message):
+        raise GridplanError(message)
+
+
+def _number_pair(text: str) -> tuple[float, float]:
+    parts = text.split(",")
+    try:
+        x, y = (float(p) for p in parts)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected X,Y in metres, got {text!r}") from None
+    return x, y
+
+
+def _number(text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+
+
+def _integer(text: str) -> int:
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="gridplan", description="Multi-robot inspection planning on floor plans.")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    p = sub.add_parser("plan", help="place sensing locations and plan MinMax routes")
+    p.add_argument("map", nargs="?", help="ROS map YAML, image or Moving AI grid (default: the project's map A)")
+    p.add_argument("--range", dest="range_m", type=_number, help="sensing range in metres (default 3)")
+    p.add_argument("--robots", type=_integer, help="number of robots (default 3)")
+    p.add_argument("--start", dest="start_xy", type=_number_pair, help="start point X,Y in metres (world frame)")
+    p.add_argument("--resolution", dest="resolution_m", type=_number, help="metres per pixel of a bare image or grid (default 0.05)")
+    p.add_argument("--method", help="placement method: bp or rds (default bp)")
+    p.add_argument("--robot-radius", dest="robot_radius_m", type=_number, help="robot radius in metres (default 0)")
+    p.add_argument("--placements", type=_integer, help="placement seeds (default 1)")
+    p.add_argument("--routings", type=_integer, help="routing seeds per placement, batched (default 16)")
+    p.add_argument("--seed", type=_integer, help="first seed (default 0)")
+    p.add_argument("--config", help="YAML file of PlanParams; flags given here override it")
+    p.add_argument("--out", help="output folder (default ./gridplan-out/<map name>/)")
+    p.add_argument("--format", default=",".join(_formats()),
+                   help="comma-separated outputs among json,csv,geojson,nav2,png,svg (plan.json is always written)")
+    p.add_argument("--quiet", action="store_true", help="no progress bars, no summary")
+
+    i = sub.add_parser("info", help="what the loader sees in a map, and a picture of it")
+    i.add_argument("map")
+    i.add_argument("--resolution", dest="resolution_m", type=_number)
+    i.add_argument("--start", dest="start_xy", type=_number_pair)
+    i.add_argument("--robot-radius", dest="robot_radius_m", type=_number, default=0.0)
+    i.add_argument("--out", help="folder for info.png (default ./gridplan-out/<map name>/)")
+
+    s = sub.add_parser("sweep", help="run a grid of maps x ranges x robots x methods x seeds, resumably")
+    s.add_argument("sweep_file")
+    s.add_argument("--results", help="results folder (default ./gridplan-sweeps/<sweep name>/)")
+    s.add_argument("--workers", type=_integer, default=2, help="local worker processes (default 2)")
+    s.add_argument("--scheduler", help="Dask scheduler address, e.g. tcp://127.0.0.1:8786")
+    s.add_argument("--quiet", action="store_true")
+
+    r = sub.add_parser("report", help="the paper's Tables 1-4 from a sweep's results")
+    r.add_argument("results_dir")
+    r.add_argument("--out", help="folder for report.md, report.csv, rl.png (default: the results folder)")
+    return parser
+
+
+def _formats():
+    from gridplan.outputs import FORMATS
+
+    return FORMATS
+
+
+def _out_dir(args, map_path) -> Path:
+    if args.out:
+        return Path(args.out)
+    name = Path(map_path).stem if map_path else "A"
+    return Path("gridplan-out") / name
+
+
+def _plan_params(args):
+    from gridplan.params import PlanParams
+
+    base = PlanParams.from_yaml(args.config) if args.config else PlanParams()
+    overrides = {k: getattr(args, k) for k in ("range_m", "robots", "start_xy", "method", "robot_radius_m",
+                                               "placements", "routings", "seed")
+                 if getattr(args, k) is not None}
+    data = base.to_dict() | overrides
+    if args.resolution_m is not None:
+        data["map"] = data["map"] | {"resolution_m": args.resolution_m}
+    return PlanParams.from_dict(data, where="command line")
+
+
+def _summary(plan) -> str:
+    lines = [
+        f"map        {plan.map_summary['source']} ({plan.map_summary['width_px']}x{plan.map_summary['height_px']} px, "
+        f"{plan.map_summary['resolution_m']:g} m/px)",
+        f"guards     {len(plan.guards_xy)}",
+        f"coverage   {plan.coverage_fraction:.4f} of {plan.certificate['observable_cells']} observable cells "
+        f"(certified; {plan.certificate['unobservable_cells']} unobservable, "
+        f"{plan.map_summary['unreachable_free_cells']} unreachable)",
+        f"longest    {plan.longest_m:.2f} m   (paper SOM+2-opt {plan.longest_paper_m:.2f} m)",
+        f"total      {plan.total_m:.2f} m",
+        f"lower bnd  {plan.lower_bound_m:.2f} m   gap {plan.gap:.1%}",
+    ]
+    for k, r in enumerate(plan.robots):
+        lines.append(f"robot {k + 1:<4} {r.length_m:8.2f} m  {len(r.guards)} guards")
+    longest = np.array([run.longest_m for run in plan.runs])
+    if len(longest) > 1:
+        lines.append(f"runs       {len(longest)}: longest avg {longest.mean():.2f} m, dev {longest.std():.2f} m, "
+                     f"best {longest.min():.2f} m")
+    lines.append("time       " + ", ".join(f"{k[:-2]} {v:.2f} s" for k, v in plan.timings_s.items()))
+    if plan.note:
+        lines.append(f"note       {plan.note}")
+    return "\n".join(lines)
+
+
+def _cmd_plan(args) -> int:
+    from gridplan.outputs import render_files, atomic_write
+    from gridplan.plan import plan as run_plan
+
+    params = _plan_params(args)
+    formats = tuple(f.strip() for f in args.format.split(",") if f.strip())
+    out = _out_dir(args, args.map)
+    result = run_plan(args.map, params, progress=not args.quiet and sys.stderr.isatty())
+    files = render_files(result, formats)  # everything rendered before anything is written
+    for name, data in files.items():
+        atomic_write(out / name, data)
+    if not args.quiet:
+        print(_summary(result))
+        print(f"wrote      {out}/ ({', '.join(files)})")
+    return 0
+
+
+def _cmd_info(args) -> int:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import io
+
+    import matplotlib.pyplot as plt
+    from skimage.measure import label
+
+    from gridplan.maps import load_map
+    from gridplan.outputs import atomic_write
+    from gridplan.plot import plot_map
+    from gridplan.workspace import make_workspace
+
+    grid = load_map(args.map, resolution_m=args.resolution_m)
+    ws = make_workspace(grid, depot_xy=args.start_xy, robot_radius_m=args.robot_radius_m)
+    unknown = int(grid.unknown.sum()) if grid.unknown is not None else 0
+    n_components = int(label(grid.free, connectivity=2).max())
+    H, W = grid.shape
+    print(f"map          {grid.source}")
+    print(f"size         {W}x{H} px, {W * grid.resolution_m:.1f} x {H * grid.resolution_m:.1f} m at {grid.resolution_m:g} m/px")
+    print(f"origin       {tuple(round(v, 4) for v in grid.origin)}")
+    print(f"cells        {int(grid.free.sum())} free, {unknown} unknown, {H * W - int(grid.free.sum()) - unknown} blocked")
+    print(f"components   {n_components} free components (8-connected)")
+    print(f"start        ({ws.depot_xy[0]:.2f}, {ws.depot_xy[1]:.2f}) m = cell {tuple(int(v) for v in ws.depot_rc)}"
+          f"{'' if args.start_xy else ' (default: farthest from walls in the largest component)'}")
+    print(f"reachable    {ws.n_reachable} cells; {ws.n_unreachable_free} free cells unreachable from the start")
+    fig, ax = plt.subplots(figsize=(10, 10 * H / max(W, 1) + 0.5))
+    plot_map(grid, reachable=ws.reachable, start_xy=ws.depot_xy, ax=ax)
+    ax.set_title(f"{Path(str(grid.source)).name}: reachable area tinted")
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=120, bbox_inches="tight")
+    plt.close(fig)
+    out = _out_dir(args, args.map) / "info.png"
+    atomic_write(out, buf.getvalue())
+    print(f"wrote        {out}")
+    return 0
+
+
+def _cmd_sweep(args) -> int:
+    from gridplan.sweep import SweepSpec, run_sweep
+
+    spec = SweepSpec.from_yaml(args.sweep_file)
+    results = Path(args.results) if args.results else Path("gridplan-sweeps") / Path(args.sweep_file).stem
+    outcome = run_sweep(spec, results, workers=args.workers, scheduler=args.scheduler,
+                        progress=not args.quiet and sys.stderr.isatty())
+    if not args.quiet:
+        print(f"sweep      {outcome.total} tasks: {outcome.skipped} already done, {outcome.finished} finished now, "
+              f"{len(outcome.failed)} failed (see {results}/errors/)")
+        print(f"results    {results}/tasks/")
+    return 1 if outcome.failed else 0
+
+
+def _cmd_report(args) -> int:
+    from gridplan.report import write_report
+
+    for path in write_report(args.results_dir, args.out):
+        print(f"wrote      {path}")
+    return 0
+
+
+def main(argv=None) -> int:
+    """Entry point of the ``gridplan`` script; returns the exit status."""
+    logging.basicConfig(level=logging.ERROR, format="gridplan: %(message)s")
+    try:
+        args = build_parser().parse_args(argv)
+        commands = {"plan": _cmd_plan, "info": _cmd_info, "sweep": _cmd_sweep, "report": _cmd_report}
+        return commands[args.command](args)
+    except GridplanError as exc:
+        print(f"gridplan: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("gridplan: interrupted; files already written are complete, nothing half-written", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,216 @@
+"""Plan files: plan.json (versioned schema), routes.csv, routes.geojson, Nav2 waypoints,
+runs.csv, plan.png and plan.svg. Every file is rendered in memory first and then written
+atomically (a temporary file in the same folder, then a rename), so a failed or interrupted
+run leaves no half-written file.
+
+plan.json schema ``gridplan.plan/1`` (lengths in metres, coordinates in the map's world frame):
+``schema, version, map{source, width_px, height_px, resolution_m, origin, free_cells,
+reachable_cells, unreachable_free_cells, unobservable_cells, cspace_cells}, start{x, y},
+guards[{index, x, y, row, col}], robots[{robot, guards, length_m, path[[x, y], ...]}],
+longest_m, total_m, lower_bound_m, gap, longest_paper_m, certificate{fraction,
+observable_cells, unobservable_cells, reachable_cells, method}, seeds, params, timings_s,
+runs[{placement_seed, routing_seed, guards, longest_paper_m, longest_m}], note``.
+"""
+from __future__ import annotations
+
+import csv
+import io
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from gridplan.errors import GridplanError
+
+FORMATS = ("json", "csv", "geojson", "nav2", "png", "svg")
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def atomic_write(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` through a temporary file and a rename."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        os.chmod(tmp, 0o666 & ~_umask())
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _round(xy) -> list:
+    return [[round(float(x), 4), round(float(y), 4)] for x, y in np.asarray(xy).reshape(-1, 2)]
+
+
+def plan_to_dict(plan) -> dict:
+    from gridplan.plan import SCHEMA
+
+    return {
+        "schema": SCHEMA,
+        "version": plan.version,
+        "map": plan.map_summary,
+        "start": {"x": plan.start_xy[0], "y": plan.start_xy[1]},
+        "guards": [
+            {"index": i, "x": round(float(x), 4), "y": round(float(y), 4), "row": int(r), "col": int(c)}
+            for i, ((x, y), (r, c)) in enumerate(zip(plan.guards_xy, plan.guards_rc))
+        ],
+        "robots": [
+            {"robot": k + 1, "guards": list(route.guards), "length_m": round(route.length_m, 4),
+             "path": _round(route.path_xy)}
+            for k, route in enumerate(plan.robots)
+        ],
+        "longest_m": round(plan.longest_m, 4),
+        "total_m": round(plan.total_m, 4),
+        "lower_bound_m": round(plan.lower_bound_m, 4),
+        "gap": round(plan.gap, 6),
+        "longest_paper_m": round(plan.longest_paper_m, 4),
+        "certificate": plan.certificate,
+        "seeds": plan.seeds,
+        "params": plan.params,
+        "timings_s": plan.timings_s,
+        "runs": [run.__dict__ for run in plan.runs],
+        "note": plan.note,
+    }
+
+
+def _csv(rows: list[list], header: list[str]) -> bytes:
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(header)
+    writer.writerows(rows)
+    return buf.getvalue().encode()
+
+
+def routes_csv(plan) -> bytes:
+    """One row per stop: robot, order, x, y, guard (empty for the start)."""
+    rows = []
+    for k, route in enumerate(plan.robots):
+        stops = [None, *route.guards, None]
+        for order, g in enumerate(stops):
+            x, y = plan.start_xy if g is None else plan.guards_xy[g]
+            rows.append([k + 1, order, round(float(x), 4), round(float(y), 4), "" if g is None else g])
+    return _csv(rows, ["robot", "order", "x", "y", "guard"])
+
+
+def runs_csv(plan) -> bytes:
+    rows = [[r.placement_seed, r.routing_seed, r.guards, round(r.longest_paper_m, 4), round(r.longest_m, 4)]
+            for r in plan.runs]
+    return _csv(rows, ["placement_seed", "routing_seed", "guards", "longest_paper_m", "longest_m"])
+
+
+def routes_geojson(plan) -> bytes:
+    """A LineString per robot (its whole path) and the guards and start as Points, in the
+    map's world coordinates (metres, not longitude/latitude)."""
+    features = [
+        {"type": "Feature", "geometry": {"type": "LineString", "coordinates": _round(route.path_xy)},
+         "properties": {"kind": "route", "robot": k + 1, "length_m": round(route.length_m, 4)}}
+        for k, route in enumerate(plan.robots)
+    ]
+    features += [
+        {"type": "Feature", "geometry": {"type": "Point", "coordinates": _round(xy)[0]},
+         "properties": {"kind": "guard", "index": i}}
+        for i, xy in enumerate(plan.guards_xy)
+    ]
+    features.append({"type": "Feature", "geometry": {"type": "Point", "coordinates": list(plan.start_xy)},
+                     "properties": {"kind": "start"}})
+    return json.dumps({"type": "FeatureCollection", "features": features}).encode()
+
+
+def nav2_waypoints(plan, robot: int) -> bytes:
+    """Nav2 waypoint-follower poses (frame ``map``) for one robot: its guards, then the start."""
+    route = plan.robots[robot]
+    stops = [plan.guards_xy[g] for g in route.guards] + [plan.start_xy]
+    poses = [{"header": {"frame_id": "map"},
+              "pose": {"position": {"x": round(float(x), 4), "y": round(float(y), 4), "z": 0.0},
+                       "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}}}
+             for x, y in stops]
+    return yaml.safe_dump({"robot": robot + 1, "frame_id": "map", "poses": poses}, sort_keys=False).encode()
+
+
+def _figure_bytes(plan, fmt: str) -> bytes:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(10, 10 * plan.map_summary["height_px"] / max(plan.map_summary["width_px"], 1) + 0.8))
+    try:
+        plan.plot(ax=ax)
+        buf = io.BytesIO()
+        fig.savefig(buf, format=fmt, dpi=150, bbox_inches="tight")
+        return buf.getvalue()
+    finally:
+        plt.close(fig)
+
+
+def render_files(plan, formats=FORMATS) -> dict[str, bytes]:
+    """Every output file of a plan, by name, rendered in memory."""
+    unknown = sorted(set(formats) - set(FORMATS))
+    if unknown:
+        raise GridplanError(f"unknown output format {unknown[0]!r}; known: {', '.join(FORMATS)}")
+    files = {"plan.json": json.dumps(plan_to_dict(plan), indent=1).encode(), "runs.csv": runs_csv(plan)}
+    if "csv" in formats:
+        files["routes.csv"] = routes_csv(plan)
+    if "geojson" in formats:
+        files["routes.geojson"] = routes_geojson(plan)
+    if "nav2" in formats:
+        for k in range(len(plan.robots)):
+            files[f"waypoints_robot{k + 1}.yaml"] = nav2_waypoints(plan, k)
+    for fmt in ("png", "svg"):
+        if fmt in formats:
+            files[f"plan.{fmt}"] = _figure_bytes(plan, fmt)
+    return files
+
+
+def write_plan(plan, out_dir: Path, formats=FORMATS) -> list[Path]:
+    """Render every file first, then write each atomically; returns the paths written."""
+    files = render_files(plan, formats)
+    written = []
+    for name, data in files.items():
+        atomic_write(out_dir / name, data)
+        written.append(out_dir / name)
+    return written
+
+
+def read_plan(out_dir: Path):
+    """The ``Plan`` saved in ``out_dir/plan.json``."""
+    from gridplan.plan import SCHEMA, Plan, RobotRoute, RunRecord
+
+    path = out_dir / "plan.json"
+    try:
+        data = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise GridplanError(f"{path}: no plan.json in this folder") from None
+    except (OSError, ValueError) as exc:
+        raise GridplanError(f"{path}: not a readable plan ({exc})") from None
+    if data.get("schema") != SCHEMA:
+        raise GridplanError(f"{path}: schema {data.get('schema')!r} is not {SCHEMA!r}")
+    return Plan(
+        map_summary=data["map"],
+        start_xy=(data["start"]["x"], data["start"]["y"]),
+        guards_rc=np.array([[g["row"], g["col"]] for g in data["guards"]], dtype=np.int64).reshape(-1, 2),
+        guards_xy=np.array([[g["x"], g["y"]] for g in data["guards"]], dtype=float).reshape(-1, 2),
+        robots=tuple(RobotRoute(tuple(r["guards"]), np.array(r["path"], dtype=float).reshape(-1, 2), r["length_m"])
+                     for r in data["robots"]),
+        lower_bound_m=data["lower_bound_m"],
+        longest_paper_m=data["longest_paper_m"],
+        certificate=data["certificate"],
+        seeds=data["seeds"],
+        params=data["params"],
+        timings_s=data["timings_s"],
+        runs=tuple(RunRecord(**r) for r in data["runs"]),
+        note=data.get("note", ""),
+        version=data["version"],
+    )

@@ -1,0 +1,144 @@
+"""``PlanParams``: every stage's parameters in one frozen dataclass, loadable from YAML.
+
+The YAML file (the convention of ROS users) holds the same names as the dataclasses; nested
+sections hold a stage's own params. Unknown keys are errors that name the key.
+
+>>> p = PlanParams.from_dict({"range_m": 2.5, "robots": 2, "bp": {"d_b_m": 1.0}})
+>>> p.range_m, p.robots, p.bp.d_b_m
+(2.5, 2, 1.0)
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import typing
+from pathlib import Path
+
+import yaml
+
+from gridplan.errors import ParamError
+from gridplan.kernels.som import SOMParams
+from gridplan.placement._registry import get_method
+from gridplan.placement.bp import BPParams
+from gridplan.placement.rds import RDSParams
+from gridplan.routing.params import LocalSearchParams
+
+
+@dataclasses.dataclass(frozen=True)
+class MapParams:
+    """How to read the map: ``resolution_m`` for a bare image or grid (a YAML's own value
+    wins unless given), ``free_threshold`` (0-255 grey) for bare images."""
+
+    resolution_m: float | None = None
+    free_threshold: float | None = None
+
+
+@dataclasses.dataclass(frozen=True)
+class PlanParams:
+    """What to plan: sensing range, robots, start, method, and how many seeds.
+
+    ``start_xy``: the depot in the map's world frame (metres); None picks the default depot
+    (``gridplan.workspace``). ``placements`` x ``routings`` runs: placement seeds ``seed + i``,
+    routing seeds ``seed + j`` (each placement's routings are one batched call).
+    """
+
+    range_m: float = 3.0
+    robots: int = 3
+    start_xy: tuple[float, float] | None = None
+    robot_radius_m: float = 0.0
+    method: str = "bp"
+    placements: int = 1
+    routings: int = 16
+    seed: int = 0
+    map: MapParams = MapParams()
+    rds: RDSParams = RDSParams()
+    bp: BPParams = BPParams()
+    som: SOMParams = SOMParams()
+    local_search: LocalSearchParams = LocalSearchParams()
+
+    def __post_init__(self):
+        _check_number("range_m", self.range_m, positive=True)
+        _check_number("robot_radius_m", self.robot_radius_m, positive=False)
+        for name in ("robots", "placements", "routings"):
+            _check_count(name, getattr(self, name))
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ParamError(f"seed must be a non-negative integer, got {self.seed!r}")
+        if self.start_xy is not None:
+            if len(self.start_xy) != 2:
+                raise ParamError(f"start must be two numbers x, y in metres, got {self.start_xy!r}")
+            for v in self.start_xy:
+                _check_number("start", v, positive=False, allow_negative=True)
+        get_method(self.method)  # the registry names the known methods
+
+    @property
+    def placement_params(self):
+        """The params dataclass of the chosen placement method."""
+        return getattr(self, self.method, None)
+
+    def replace(self, **changes) -> "PlanParams":
+        return dataclasses.replace(self, **changes)
+
+    @classmethod
+    def from_dict(cls, data: dict, *, where: str = "config") -> "PlanParams":
+        """Build from a plain mapping (a parsed YAML file); ``where`` names it in errors."""
+        return _build(cls, data, where)
+
+    @classmethod
+    def from_yaml(cls, path) -> "PlanParams":
+        """Load from a YAML config file; errors name the file and the key."""
+        path = Path(path)
+        try:
+            data = yaml.safe_load(path.read_text())
+        except FileNotFoundError:
+            raise ParamError(f"{path}: config file not found") from None
+        except (OSError, UnicodeDecodeError) as exc:
+            raise ParamError(f"{path}: cannot read config file ({exc})") from None
+        except yaml.YAMLError as exc:
+            raise ParamError(f"{path}: not valid YAML ({str(exc).splitlines()[0]})") from None
+        if data is None:
+            data = {}
+        return cls.from_dict(data, where=str(path))
+
+    def to_dict(self) -> dict:
+        """Plain data (for plan.json and config files)."""
+        return dataclasses.asdict(self)
+
+
+def _check_number(name, value, *, positive, allow_negative=False):
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ParamError(f"{name} must be a finite number, got {value!r}")
+    if positive and value <= 0:
+        raise ParamError(f"{name} must be > 0, got {value!r}")
+    if not positive and not allow_negative and value < 0:
+        raise ParamError(f"{name} must be >= 0, got {value!r}")
+
+
+def _check_count(name, value):
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise ParamError(f"{name} must be an integer >= 1, got {value!r}")
+
+
+def _build(cls, data, where: str):
+    """A (nested) frozen dataclass from a mapping, refusing unknown keys and bad values."""
+    if not isinstance(data, dict):
+        raise ParamError(f"{where}: expected a mapping of {cls.__name__} keys, got {type(data).__name__}")
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    hints = typing.get_type_hints(cls)
+    unknown = sorted(set(data) - set(fields))
+    if unknown:
+        raise ParamError(f"{where}: unknown key {unknown[0]!r} (known: {', '.join(sorted(fields))})")
+    values = {}
+    for key, value in data.items():
+        hint = hints[key]
+        if dataclasses.is_dataclass(hint):
+            values[key] = _build(hint, value or {}, f"{where}: {key}")
+        elif key == "start_xy" and value is not None:
+            values[key] = tuple(value) if isinstance(value, (list, tuple)) else value
+        else:
+            values[key] = value
+    try:
+        return cls(**values)
+    except ParamError as exc:
+        raise ParamError(f"{where}: {exc}") from None
+    except (TypeError, ValueError) as exc:
+        raise ParamError(f"{where}: {exc}") from None

@@ -1,0 +1,260 @@
+"""``plan``: the whole pipeline, map -> guards -> geodesic distances -> MinMax routes.
+
+>>> import numpy as np, gridplan
+>>> from gridplan.params import PlanParams
+>>> room = gridplan.GridMap.from_array(np.pad(np.ones((40, 60), bool), 1), resolution_m=0.1)
+>>> p = plan(room, PlanParams(range_m=2.0, robots=2, routings=2))
+>>> p.coverage_fraction, len(p.robots)
+(1.0, 2)
+"""
+from __future__ import annotations
+
+import dataclasses
+import logging
+import time
+from pathlib import Path
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from gridplan import __version__
+from gridplan.errors import GridplanError
+from gridplan.geodesic import distance_matrix
+from gridplan.maps import GridMap, default_map_path, load_map
+from gridplan.params import PlanParams
+from gridplan.placement import place
+from gridplan.routing import solve_minmax
+from gridplan.routing.params import RoutingParams
+from gridplan.workspace import Workspace, make_workspace
+
+log = logging.getLogger(__name__)
+
+SCHEMA = "gridplan.plan/1"
+
+
+@dataclasses.dataclass(frozen=True)
+class RobotRoute:
+    """One robot's closed route: the guards it visits in order (indices into ``Plan.guards_xy``)
+    and the collision-free path through them from the start back to the start."""
+
+    guards: tuple[int, ...]
+    path_xy: np.ndarray  # (k, 2) world metres, start at both ends
+    length_m: float
+
+
+@dataclasses.dataclass(frozen=True)
+class RunRecord:
+    """The figures of one placement seed x routing seed run."""
+
+    placement_seed: int
+    routing_seed: int
+    guards: int
+    longest_paper_m: float
+    longest_m: float
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Plan:
+    """A certified inspection plan (see ``docs`` for the plan.json schema)."""
+
+    map_summary: dict
+    start_xy: tuple[float, float]
+    guards_rc: np.ndarray
+    guards_xy: np.ndarray
+    robots: tuple[RobotRoute, ...]
+    lower_bound_m: float
+    longest_paper_m: float
+    certificate: dict
+    seeds: dict
+    params: dict
+    timings_s: dict
+    runs: tuple[RunRecord, ...]
+    note: str = ""
+    version: str = __version__
+    grid: GridMap | None = dataclasses.field(default=None, repr=False)
+
+    @property
+    def longest_m(self) -> float:
+        return max(r.length_m for r in self.robots)
+
+    @property
+    def total_m(self) -> float:
+        return float(sum(r.length_m for r in self.robots))
+
+    @property
+    def gap(self) -> float:
+        """Longest route over the MinMax lower bound, minus one (0 = provably optimal)."""
+        return self.longest_m / self.lower_bound_m - 1.0 if self.lower_bound_m > 0 else 0.0
+
+    @property
+    def coverage_fraction(self) -> float:
+        return self.certificate["fraction"]
+
+    def save(self, out_dir) -> list[Path]:
+        """Write plan.json, routes.csv, routes.geojson, waypoints, runs.csv, plan.png/svg."""
+        from gridplan.outputs import write_plan
+
+        return write_plan(self, Path(out_dir))
+
+    @classmethod
+    def load(cls, out_dir) -> "Plan":
+        """Read a plan written by ``save`` (the map is reloaded from its source on plotting)."""
+        from gridplan.outputs import read_plan
+
+        return read_plan(Path(out_dir))
+
+    def plot(self, ax=None):
+        """Draw the map, covered area, guards, routes and start on a matplotlib axes."""
+        from gridplan.plot import plot_plan
+
+        return plot_plan(self, ax=ax)
+
+
+def _resolve_map(map_or_path, params: PlanParams) -> GridMap:
+    if isinstance(map_or_path, GridMap):
+        return map_or_path
+    path = default_map_path() if map_or_path is None else Path(map_or_path)
+    return load_map(path, resolution_m=params.map.resolution_m,
+                    free_threshold=params.map.free_threshold)
+
+
+def _route_path(geo, closed: list[int]) -> np.ndarray:
+    """Concatenate the geodesic polylines (row, col) along a closed list of point indices."""
+    pieces = [geo.path(a, b) for a, b in zip(closed[:-1], closed[1:])]
+    if not pieces:
+        return np.zeros((0, 2))
+    return np.concatenate([pieces[0]] + [p[1:] for p in pieces[1:]], axis=0)
+
+
+def _to_world(grid: GridMap, poly_rc: np.ndarray) -> np.ndarray:
+    """Continuous (row, col) -> world (x, y): the inverse of the cell-centre convention."""
+    x0, y0, _ = grid.origin
+    H = grid.shape[0]
+    return np.stack([x0 + poly_rc[:, 1] * grid.resolution_m,
+                     y0 + (H - poly_rc[:, 0]) * grid.resolution_m], axis=1)
+
+
+def polyline_length(poly: np.ndarray) -> float:
+    return float(np.linalg.norm(np.diff(poly, axis=0), axis=1).sum()) if len(poly) > 1 else 0.0
+
+
+def _map_summary(grid: GridMap, ws: Workspace, n_unobservable: int) -> dict:
+    return {
+        "source": str(grid.source),
+        "width_px": int(grid.shape[1]),
+        "height_px": int(grid.shape[0]),
+        "resolution_m": float(grid.resolution_m),
+        "origin": [float(v) for v in grid.origin],
+        "free_cells": int(grid.free.sum()),
+        "reachable_cells": int(ws.n_reachable),
+        "unreachable_free_cells": int(ws.n_unreachable_free),
+        "unobservable_cells": int(n_unobservable),
+        "cspace_cells": int(ws.cspace.sum()),
+    }
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class PlacedGuards:
+    """One placement with its guard-to-guard path lengths: point 0 is the start, point
+    ``i + 1`` is guard ``i``."""
+
+    placement: object
+    geodesic: object
+    lengths_m: np.ndarray
+    points_xy: np.ndarray
+    placement_s: float
+    distances_s: float
+
+
+def prepare(map_or_path, params: PlanParams) -> tuple[GridMap, Workspace]:
+    """Load the map (unless given one) and build the workspace of the start point."""
+    grid = _resolve_map(map_or_path, params)
+    return grid, make_workspace(grid, depot_xy=params.start_xy, robot_radius_m=params.robot_radius_m)
+
+
+def place_guards(ws: Workspace, params: PlanParams, seed: int) -> PlacedGuards:
+    """Certified guards for one placement seed, and the path lengths between them."""
+    t0 = time.perf_counter()
+    placement = place(ws, range_m=params.range_m, method=params.method, seed=seed,
+                      params=params.placement_params)
+    t1 = time.perf_counter()
+    points_rc = np.vstack([np.asarray(ws.depot_rc)[None], placement.guards_rc])
+    geo = distance_matrix(ws.cspace, points_rc)
+    lengths_m = geo.lengths_px * ws.grid.resolution_m
+    unreachable = np.flatnonzero(~np.isfinite(lengths_m[0]))
+    if len(unreachable):
+        g = int(unreachable[0]) - 1
+        raise GridplanError(f"guard {g} at cell {tuple(placement.guards_rc[g])} is not reachable from the start")
+    points_xy = np.vstack([np.asarray(ws.depot_xy)[None], placement.guards_xy])
+    return PlacedGuards(placement, geo, lengths_m, points_xy, t1 - t0, time.perf_counter() - t1)
+
+
+def route_guards(placed: PlacedGuards, robots: int, routing_seeds, params: PlanParams):
+    """MinMax routes for ``robots`` robots over the placed guards, all routing seeds batched."""
+    routing = RoutingParams(som=params.som, local_search=params.local_search)
+    return solve_minmax(placed.points_xy, depot=0, m=robots, seeds=tuple(routing_seeds),
+                        distances=placed.lengths_m, params=routing)
+
+
+def plan(map_or_path=None, params: PlanParams | None = None, *, progress: bool = False) -> Plan:
+    """Plan an inspection: certified guards and MinMax routes, best of the seeds.
+
+    ``map_or_path``: a ``GridMap``, a map file, or None for the project's default map.
+    Runs ``params.placements`` placement seeds, each with ``params.routings`` routing seeds
+    in one batched call, and keeps the plan with the shortest longest route.
+    """
+    params = params or PlanParams()
+    start = time.perf_counter()
+    grid, ws = prepare(map_or_path, params)
+    timings = {"map_s": time.perf_counter() - start, "placement_s": 0.0, "distances_s": 0.0, "routing_s": 0.0}
+    routing_seeds = tuple(params.seed + j for j in range(params.routings))
+
+    best = None
+    runs: list[RunRecord] = []
+    seeds = range(params.seed, params.seed + params.placements)
+    for p_seed in tqdm(seeds, desc="placements", unit="placement", disable=not progress, leave=False):
+        placed = place_guards(ws, params, p_seed)
+        t0 = time.perf_counter()
+        result = route_guards(placed, params.robots, routing_seeds, params)
+        timings["routing_s"] += time.perf_counter() - t0
+        timings["placement_s"] += placed.placement_s
+        timings["distances_s"] += placed.distances_s
+        for r_seed, paper_len, len_m in zip(routing_seeds, result.paper.per_seed_longest,
+                                            result.per_seed_longest):
+            runs.append(RunRecord(p_seed, r_seed, placed.placement.n_guards, float(paper_len), float(len_m)))
+        if best is None or result.longest < best[2].longest - 1e-9:
+            best = (p_seed, placed, result)
+
+    p_seed, placed, result = best
+    placement = placed.placement
+    t0 = time.perf_counter()
+    robots = []
+    for route in result.routes:
+        path_xy = _to_world(grid, _route_path(placed.geodesic, [0, *route, 0]))
+        robots.append(RobotRoute(tuple(int(i) - 1 for i in route), path_xy, polyline_length(path_xy)))
+    timings["paths_s"] = time.perf_counter() - t0
+    timings["total_s"] = time.perf_counter() - start
+    certificate = {
+        "fraction": float(placement.coverage_fraction),
+        "observable_cells": int(placement.n_observable),
+        "unobservable_cells": int(placement.n_unobservable),
+        "reachable_cells": int(placement.n_targets),
+        "method": "exact centre-to-centre segment test (gridplan.certify)",
+    }
+    return Plan(
+        map_summary=_map_summary(grid, ws, placement.n_unobservable),
+        start_xy=(float(ws.depot_xy[0]), float(ws.depot_xy[1])),
+        guards_rc=placement.guards_rc,
+        guards_xy=placement.guards_xy,
+        robots=tuple(robots),
+        lower_bound_m=float(result.lower_bound),
+        longest_paper_m=float(result.paper.longest),
+        certificate=certificate,
+        seeds={"seed": params.seed, "placement_seed": int(p_seed), "routing_seed": int(result.best_seed),
+               "placement_seeds": list(seeds), "routing_seeds": list(routing_seeds)},
+        params=params.to_dict(),
+        timings_s={k: round(v, 4) for k, v in timings.items()},
+        runs=tuple(runs),
+        note=result.note,
+        grid=grid,
+    )
