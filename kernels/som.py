@@ -98,7 +98,7 @@ class SOMOutput(NamedTuple):
 
 
 class _State(NamedTuple):
-    neurons: jax.Array | EdgeNeurons   # leading axes (m, M)
+    neurons: PointNeurons | EdgeNeurons   # fields (m, M)
     ring_length: jax.Array             # (m,)
     gain: jax.Array                    # ()
     key: jax.Array
@@ -120,29 +120,39 @@ def make_problem(xy, dist, *, depot: int, stop_distance=None, stop_fraction: flo
     return SOMProblem(xy, dist, guards, jnp.int32(depot), scale, jnp.asarray(stop, jnp.float32))
 
 
-# --- the Euclidean space: neurons are (..., 2) points -------------------------------------------
+# --- the Euclidean space: neurons are points, one array per coordinate (fast under vmap) ------
+class PointNeurons(NamedTuple):
+    """Euclidean-mode neurons: coordinates ``x`` and ``y`` (separate arrays, not ``(..., 2)``)."""
+
+    x: jax.Array
+    y: jax.Array
+
+
 class _Euclidean:
     @staticmethod
     def init(key, prob: SOMProblem, m: int, M: int, radius):
         theta0 = jax.random.uniform(key, (), maxval=2 * jnp.pi)
         theta = theta0 + 2 * jnp.pi * jnp.arange(m) / m                      # (m,) ring directions
-        centre = prob.xy[prob.depot] + radius * jnp.stack([jnp.cos(theta), jnp.sin(theta)], -1)
+        cx = prob.xy[prob.depot, 0] + radius * jnp.cos(theta)
+        cy = prob.xy[prob.depot, 1] + radius * jnp.sin(theta)
         phi = theta[:, None] + jnp.pi + 2 * jnp.pi * (jnp.arange(M) + 1) / (M + 1)  # (m, M)
-        return centre[:, None, :] + radius * jnp.stack([jnp.cos(phi), jnp.sin(phi)], -1)
+        return PointNeurons(cx[:, None] + radius * jnp.cos(phi), cy[:, None] + radius * jnp.sin(phi))
 
     @staticmethod
-    def dist_to(prob, neurons, x):
-        return jnp.linalg.norm(neurons - prob.xy[x], axis=-1)
+    def dist_to(prob, nr, x):
+        return jnp.sqrt((nr.x - prob.xy[x, 0]) ** 2 + (nr.y - prob.xy[x, 1]) ** 2)
 
     @staticmethod
-    def move(prob, ring, x, frac):
-        return ring + frac[:, None] * (prob.xy[x] - ring)
+    def move(prob, nr, x, frac):
+        return PointNeurons(nr.x + frac * (prob.xy[x, 0] - nr.x), nr.y + frac * (prob.xy[x, 1] - nr.y))
 
     @staticmethod
     def ring_length(prob, ring):
-        d = prob.xy[prob.depot][None]
-        pts = jnp.concatenate([d, ring, d], axis=0)
-        return jnp.sum(jnp.linalg.norm(pts[1:] - pts[:-1], axis=-1))
+        """Length depot -> ring[..., 0] -> ... -> ring[..., -1] -> depot, over the last axis."""
+        inner = jnp.sqrt(jnp.diff(ring.x, axis=-1) ** 2 + jnp.diff(ring.y, axis=-1) ** 2).sum(-1)
+        ends = _Euclidean.dist_to(prob, jax.tree.map(lambda z: z[..., jnp.array([0, -1])], ring),
+                                  prob.depot)
+        return inner + ends.sum(-1)
 
 
 # --- the graph space: neurons on shortest paths between points ----------------------------------
@@ -208,17 +218,18 @@ class _Graph:
 
     @staticmethod
     def ring_length(prob, ring: EdgeNeurons):
-        inner = _Graph._between(prob, jax.tree.map(lambda z: z[:-1], ring),
-                                jax.tree.map(lambda z: z[1:], ring))
-        ends = jax.tree.map(lambda z: z[jnp.array([0, -1])], ring)
-        return jnp.sum(inner) + jnp.sum(_Graph.dist_to(prob, ends, prob.depot))
+        """Length depot -> ring[..., 0] -> ... -> ring[..., -1] -> depot, over the last axis."""
+        inner = _Graph._between(prob, jax.tree.map(lambda z: z[..., :-1], ring),
+                                jax.tree.map(lambda z: z[..., 1:], ring))
+        ends = jax.tree.map(lambda z: z[..., jnp.array([0, -1])], ring)
+        return inner.sum(-1) + _Graph.dist_to(prob, ends, prob.depot).sum(-1)
 
 
 _SPACES = {"euclidean": _Euclidean, "graph": _Graph}
 
 
 def _flat(neurons):
-    return jax.tree.map(lambda z: z.reshape((-1,) + z.shape[2:]), neurons)
+    return jax.tree.map(lambda z: z.reshape(-1), neurons)
 
 
 def som_winners(key: jax.Array, prob: SOMProblem, *, m: int, params: SOMParams, mode: str) -> SOMOutput:
@@ -230,34 +241,39 @@ def som_winners(key: jax.Array, prob: SOMProblem, *, m: int, params: SOMParams, 
     space = _SPACES[mode]
     n = prob.guards.shape[0]
     M = params.neurons_per_ring(n, m)
-    reach = params.neighbourhood_fraction * M
     slots = jnp.arange(M)
 
+    flat_index = jnp.arange(m * M).reshape(m, M)
+    reach_slots = min(math.ceil(params.neighbourhood_fraction * M) - 1, (M - 1) // 2)
+    offsets = jnp.arange(-reach_slots, reach_slots + 1)      # the slots with delta < 0.2 M
+
     def present(carry, x_pos):
-        neurons, length, inhibited, winner, gain, ring_order = carry
+        neurons, length, inhibited, winner, gain, ring_order, ring_rank = carry
         x = prob.guards[x_pos]
         weight = (length / jnp.maximum(jnp.mean(length), 1e-30)) ** params.weight_power
-        score = weight[:, None] * space.dist_to(prob, neurons, x)
-        score = jnp.where(inhibited, jnp.inf, score)[ring_order]              # rings in random order
-        k = jnp.argmin(score.reshape(-1))
-        r, j = ring_order[k // M], k % M
-        delta = jnp.abs(slots - j)
-        delta = jnp.minimum(delta, M - delta)
-        frac = jnp.where(delta < reach, params.mu * jnp.exp(-(delta**2) / gain**2), 0.0)
-        ring = space.move(prob, jax.tree.map(lambda z: z[r], neurons), x, frac)
-        neurons = jax.tree.map(lambda z, zr: z.at[r].set(zr), neurons, ring)
-        length = length.at[r].set(space.ring_length(prob, ring))
-        carry = (neurons, length, inhibited.at[r, j].set(True), winner.at[x_pos].set(r * M + j),
-                 gain, ring_order)
+        score = jnp.where(inhibited, jnp.inf, weight[:, None] * space.dist_to(prob, neurons, x))
+        # argmin by two plain min-reductions (XLA's CPU argmin is ~5x slower); ties go to the
+        # ring first in this epoch's random order, then to the lower slot.
+        tied = score == jnp.min(score)
+        code = jnp.min(jnp.where(tied, ring_rank[:, None] * M + slots, m * M))
+        r, j = ring_order[code // M], code % M
+        window = (j + offsets) % M                           # only these neurons move
+        frac = params.mu * jnp.exp(-(offsets**2) / gain**2)
+        moved = space.move(prob, jax.tree.map(lambda z: z[r, window], neurons), x, frac)
+        neurons = jax.tree.map(lambda z, w: z.at[r, window].set(w), neurons, moved)
+        length = length.at[r].set(space.ring_length(prob, jax.tree.map(lambda z: z[r], neurons)))
+        carry = (neurons, length, inhibited | (flat_index == r * M + j),
+                 winner.at[x_pos].set(r * M + j), gain, ring_order, ring_rank)
         return carry, None
 
     def epoch(s: _State) -> _State:
         key, k_guards, k_rings = jax.random.split(s.key, 3)
         order = jax.random.permutation(k_guards, n)
         ring_order = jax.random.permutation(k_rings, m)
+        ring_rank = jnp.argsort(ring_order)
         inhibited = jnp.zeros((m, M), bool)
-        carry = (s.neurons, s.ring_length, inhibited, s.winner, s.gain, ring_order)
-        (neurons, length, _, winner, _, _), _ = jax.lax.scan(present, carry, order)
+        carry = (s.neurons, s.ring_length, inhibited, s.winner, s.gain, ring_order, ring_rank)
+        (neurons, length, _, winner, *_), _ = jax.lax.scan(present, carry, order)
         won = jax.tree.map(lambda z: z[winner], _flat(neurons))
         gap = space.dist_to(prob, won, prob.guards)
         return _State(neurons, length, (1 - params.alpha) * s.gain, key, s.epoch + 1, winner,
@@ -265,7 +281,7 @@ def som_winners(key: jax.Array, prob: SOMProblem, *, m: int, params: SOMParams, 
 
     k_init, key = jax.random.split(key)
     neurons = space.init(k_init, prob, m, M, params.init_radius_fraction * prob.scale)
-    length = jax.vmap(lambda ring: space.ring_length(prob, ring))(neurons)
+    length = space.ring_length(prob, neurons)
     state = _State(neurons, length, jnp.float32(params.initial_gain(n)), key, jnp.int32(0),
                    jnp.zeros(n, jnp.int32), jnp.bool_(False))
     state = jax.lax.while_loop(lambda s: (s.epoch < params.max_epochs) & ~s.converged, epoch, state)
