@@ -18,6 +18,7 @@ class RouteSet:
     lengths: np.ndarray          # (m,) closed-route lengths
     per_seed_longest: np.ndarray  # (S,) longest route of each seed, in the order of ``seeds``
     best_seed: int
+    per_seed_total: np.ndarray    # (S,) sum of the route lengths of each seed
 
     @property
     def longest(self) -> float:

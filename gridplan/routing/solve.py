@@ -20,7 +20,7 @@ def _best(routes_per_seed, dist, depot, seeds) -> RouteSet:
     longest = lengths.max(axis=1)
     b = int(longest.argmin())
     return RouteSet(tuple(tuple(int(g) for g in r) for r in routes_per_seed[b]), lengths[b],
-                    longest, seeds[b])
+                    longest, seeds[b], lengths.sum(axis=1))
 
 
 def solve_minmax(points, *, depot: int = 0, m: int, seeds=1, distances=None,
