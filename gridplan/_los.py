@@ -7,9 +7,10 @@ and run along an edge that has a free cell on at least one side. This is the vis
 ALGORITHMS.md section 2 (touching a corner does not count), read for segments that end on
 corners too.
 
-The march steps along the major axis, one unit column (or row) at a time; in each step the
-segment meets at most two cells, found by exact integer floor/ceil. Pairs drop out at their
-first blocked cell, so the cost is the length walked up to the first wall, not the full length.
+The march steps along the major axis by unit columns (or rows); in each column the segment
+meets at most two cells, found by exact integer floor/ceil. Far from walls it jumps ahead by the
+cells' Chebyshev clearance, and pairs drop out at their first blocked cell, so the cost is the
+number of near-wall columns walked up to the first wall, not the full length.
 """
 from __future__ import annotations
 

@@ -7,13 +7,20 @@ free cells; touching a corner is allowed) and taut at its corner ends; then Dijk
 point (``scipy.sparse.csgraph``). Every length is the length of the polyline that ``path``
 returns, and every segment of it is checked exactly, in integer arithmetic.
 
-Accuracy: with all corners (``max_corners`` not reached, ``exact`` True) the lengths are the
-true shortest paths in the union of closed free cells between the cell centres. Noisy scan maps
-have tens of thousands of corners; then the most convex corner of each g x g tile is kept
-(g the smallest that fits ``max_corners``) and the lengths are upper bounds, measured in
-``bench/RESULTS.md`` (section *Geodesic distances*) against the exact graph. A pair that the
-reduced graph cannot connect although the cells are 8-connected gets an 8-connected grid path,
-string-pulled (``fallback`` pairs).
+Accuracy: in exact mode (``corner_radius_px=inf``, the default up to ``EXACT_MAX_CORNERS``
+corners) the lengths are the true shortest paths in the union of closed free cells between the
+cell centres: the tests check this against Dijkstra over *every* lattice point and cell centre
+on random small maps. Noisy scan maps have tens of thousands of corners (willow-full-0.05:
+24 288); there corners are joined only within ``DEFAULT_RADIUS_PX`` (points also to their 32
+nearest corners), so long straight lines become chains of corner hops and the lengths are upper
+bounds: measured in ``bench/RESULTS.md`` (*Geodesic distances*; willow-full at 0.1 m, 200
+points: median +0.03 %, 99th percentile +2.2 %, worst +5.6 % against the exact graph). A pair
+that the limited graph cannot connect although the cells are 8-connected gets an 8-connected
+grid path, string-pulled (``fallback``).
+
+Also useful: ``path(i, j)`` gives the polyline for the BP step "shortest path from the nearest
+guard"; the nearest point of each point by path length is ``lengths_px.argmin`` off the
+diagonal. Paths to arbitrary cells are not offered (add the cells as points).
 
 >>> free = np.ones((5, 5), bool); free[1:, 2] = False
 >>> res = distance_matrix(free, [[2, 0], [2, 4]])
@@ -34,6 +41,7 @@ from scipy.sparse import csgraph
 from gridplan._corners import find_corners
 from gridplan._fallback import grid_path
 from gridplan._los import pad_blocked
+from gridplan._shortcut import shortcut_paths
 from gridplan._visgraph import build_graph
 from gridplan.errors import GridplanError, ParamError
 
@@ -70,16 +78,15 @@ class GeodesicResult:
             raise ParamError(f"point index ({i}, {j}) out of range for {n} points")
         if not np.isfinite(self.lengths_px[i, j]):
             return np.zeros((0, 2))
-        a, b = sorted((int(i), int(j)))
-        if (a, b) in self._extra:
-            poly = self._extra[(a, b)]
+        src, dst = sorted((int(self._source_of[i]), int(self._source_of[j])))
+        if (src, dst) in self._extra:
+            poly = self._extra[(src, dst)]
         else:
-            src, dst = self._source_of[a], self._source_of[b]
             chain = [dst]
             while chain[-1] != src:
                 chain.append(self._pred[src, chain[-1]])
             poly = self._nodes_rc[chain[::-1]]
-        return poly.copy() if a == i else poly[::-1].copy()
+        return poly.copy() if src == self._source_of[i] else poly[::-1].copy()
 
 
 def _check_inputs(cspace, points_rc):
@@ -126,20 +133,27 @@ def distance_matrix(cspace, points_rc, *, corner_radius_px: float | None = None
     dist, pred = csgraph.dijkstra(graph, directed=False, indices=np.arange(len(uniq)),
                                   return_predecessors=True)
     nodes_rc = xy2 / 2.0
-    lengths = _tree_consistent(dist[:, : len(uniq)], source_of)
+    dist_uu = dist[:, : len(uniq)]
     extra = {}
-    if not exact:
-        extra = _repair_disconnected(free, pts, lengths)
-    return GeodesicResult(lengths, pts, exact, int(corners.ij.shape[0]),
-                          tuple(sorted(extra)), nodes_rc, pred.astype(np.int32),
-                          source_of, extra)
+    if not exact:  # chains of short hops: pull them taut
+        ua, ub = np.triu_indices(len(uniq), 1)
+        reach = np.isfinite(dist_uu[ua, ub])
+        ua, ub = ua[reach], ub[reach]
+        short, chains = shortcut_paths(blocked, blocked_t, xy2, pred, ua, ub)
+        dist_uu = dist_uu.copy()
+        dist_uu[ua, ub] = short
+        extra = {(int(a), int(b)): nodes_rc[c] for a, b, c in zip(ua, ub, chains)}
+    lengths = _tree_consistent(dist_uu, source_of)
+    fallback = _repair_disconnected(free, pts, lengths, source_of, extra) if not exact else ()
+    return GeodesicResult(lengths, pts, exact, int(corners.ij.shape[0]), fallback, nodes_rc,
+                          pred.astype(np.int32), source_of, extra)
 
 
 def _tree_consistent(dist_uu, source_of):
-    """Lengths read from the tree of the smaller point index, so that ``path`` matches them."""
+    """Lengths read from the tree of the smaller unique cell, so that ``path`` matches them."""
     n = source_of.size
     a, b = np.triu_indices(n, 1)
-    ua, ub = source_of[a], source_of[b]
+    ua, ub = np.minimum(source_of[a], source_of[b]), np.maximum(source_of[a], source_of[b])
     val = np.where(ua == ub, 0.0, dist_uu[ua, ub])
     out = np.zeros((n, n))
     out[a, b] = val
@@ -147,20 +161,25 @@ def _tree_consistent(dist_uu, source_of):
     return out
 
 
-def _repair_disconnected(free, pts, lengths):
-    """Grid paths for pairs in one 8-connected component that the reduced graph left apart."""
+def _repair_disconnected(free, pts, lengths, source_of, extra):
+    """Grid paths for pairs in one 8-connected component that the reduced graph left apart;
+    fills ``lengths`` and ``extra`` (keyed by unique-cell pairs), returns the point pairs."""
     labels, _ = ndimage.label(free, structure=np.ones((3, 3)))
     lab = labels[pts[:, 0], pts[:, 1]]
     missing = ~np.isfinite(lengths) & (lab[:, None] == lab[None, :])
-    extra = {}
+    repaired = []
     for i in np.unique(np.nonzero(missing)[0]):
-        targets = [j for j in np.nonzero(missing[i])[0] if j > i]
+        targets = [j for j in np.nonzero(missing[i])[0]
+                   if j > i and not np.isfinite(lengths[i, j])]
         if not targets:
             continue
         for j, poly in zip(targets, grid_path(free, pts[i], pts[targets])):
             length = float(np.hypot(*np.diff(poly, axis=0).T).sum())
-            lengths[i, j] = lengths[j, i] = length
-            extra[(int(i), int(j))] = poly
-    if extra:
-        log.info("geodesic: %d pairs routed on the grid (reduced corner set)", len(extra))
-    return extra
+            same = (source_of[:, None] == source_of[i]) & (source_of[None, :] == source_of[j])
+            lengths[same | same.T] = length
+            a, b = int(source_of[i]), int(source_of[j])
+            extra[(min(a, b), max(a, b))] = poly if a < b else poly[::-1]
+            repaired.append((int(i), int(j)))
+    if repaired:
+        log.info("geodesic: %d pairs routed on the grid (reduced corner set)", len(repaired))
+    return tuple(repaired)

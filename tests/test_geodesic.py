@@ -160,7 +160,7 @@ def test_distance_matrix_bad_input(free, pts, match):
 
 # ---------- random maps against the reference ----------
 
-maps = st.integers(4, 7).flatmap(lambda h: st.integers(4, 7).flatmap(lambda w: st.tuples(
+maps = st.integers(3, 6).flatmap(lambda h: st.integers(3, 6).flatmap(lambda w: st.tuples(
     st.lists(st.booleans(), min_size=h * w, max_size=h * w).map(
         lambda v: np.array(v).reshape(h, w)),
     st.integers(0, 2**31))))
