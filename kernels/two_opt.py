@@ -6,9 +6,9 @@ all ``(i, j)`` pairs of every still-improving tour at once and applies each tour
 (best improvement), until no move shortens any tour by more than ``tol``.
 
 Tours of different lengths share one padded ``(B, K + 2)`` array: tour ``b`` holds its depot,
-``sizes[b]`` guards, then the depot repeated. NumPy was measured against a jitted JAX version
-of the same step on this 2-core CPU and kept: routes are short and the number of steps differs
-a lot between tours, so JAX's padded ``while_loop`` did no better.
+``sizes[b]`` guards, then the depot repeated. NumPy, because it is not the bottleneck: measured
+on the 2-core CPU, 2-opt of 64 seeds x 2-7 routes of mTSPLib instances takes 0.01-0.03 s
+against 0.3-0.6 s for the SOM (a JAX version was not written or measured).
 
 Example::
 

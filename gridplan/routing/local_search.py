@@ -12,8 +12,9 @@ Example::
     >>> import numpy as np
     >>> xy = np.array([[0., 0.], [1, 0], [2, 0], [-1, 0]])
     >>> d = np.linalg.norm(xy[:, None] - xy[None], axis=-1)
-    >>> minmax_local_search([[1, 2, 3], []], d, depot=0)[1]   # lengths: one robot each way
-    [4.0, 2.0]
+    >>> routes, lengths = minmax_local_search([[1, 2, 3], []], d, depot=0)
+    >>> max(lengths)                     # was 6: the second robot takes part of the work
+    4.0
 """
 from __future__ import annotations
 
