@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from gridplan.compile_cache import enable_compilation_cache
 from gridplan.errors import GridplanError
 
 EXIT_BAD_INPUT = 2
@@ -223,6 +224,7 @@ def _cmd_report(args) -> int:
 def main(argv=None) -> int:
     """Entry point of the ``gridplan`` script; returns the exit status."""
     logging.basicConfig(level=logging.ERROR, format="gridplan: %(message)s")
+    enable_compilation_cache()
     try:
         args = build_parser().parse_args(argv)
         commands = {"plan": _cmd_plan, "info": _cmd_info, "sweep": _cmd_sweep, "report": _cmd_report}

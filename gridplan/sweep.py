@@ -182,7 +182,10 @@ def _workspace(entry: MapEntry, robot_radius_m: float, params_key: str):
 
 def run_task(task: Task) -> list[dict]:
     """Run one task (in a worker process): one row per robot count x routing seed."""
+    from gridplan.compile_cache import enable_compilation_cache
     from gridplan.plan import place_guards, route_guards
+
+    enable_compilation_cache()
 
     base = {k: v for k, v in task.plan.items() if k not in ("start_xy", "map")}
     params = PlanParams.from_dict({**base, "range_m": task.range_m, "method": task.method,
