@@ -8,30 +8,49 @@ robot a closed route from the start so that the longest route is as short as pos
 >>> grid.resolution_m
 0.05
 """
+from gridplan._version import __version__
 from gridplan.certify import Certificate, certify
 from gridplan.errors import GridplanError, MapError, ParamError
+from gridplan.geodesic import GeodesicResult, distance_matrix
 from gridplan.mapgen import OfficeSpec, generate_office
 from gridplan.maps import GridMap, default_map_path, load_map, save_map
+from gridplan.params import MapParams, PlanParams
+from gridplan.placement import BPParams, Placement, RDSParams, place
+from gridplan.plan import Plan, plan
+from gridplan.routing import LocalSearchParams, MinMaxResult, RoutingParams, SOMParams, solve_minmax
 from gridplan.visibility import VisibilityKernel, visibility_windows
 from gridplan.workspace import Workspace, make_workspace
 
-__version__ = "0.1.0"
-
 __all__ = [
+    "BPParams",
     "Certificate",
+    "GeodesicResult",
     "GridMap",
     "GridplanError",
+    "LocalSearchParams",
     "MapError",
+    "MapParams",
+    "MinMaxResult",
     "OfficeSpec",
     "ParamError",
+    "Placement",
+    "Plan",
+    "PlanParams",
+    "RDSParams",
+    "RoutingParams",
+    "SOMParams",
     "VisibilityKernel",
     "Workspace",
     "__version__",
     "certify",
     "default_map_path",
+    "distance_matrix",
     "generate_office",
     "load_map",
     "make_workspace",
+    "place",
+    "plan",
     "save_map",
+    "solve_minmax",
     "visibility_windows",
 ]

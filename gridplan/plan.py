@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 from tqdm.auto import tqdm
 
-from gridplan import __version__
+from gridplan._version import __version__
 from gridplan.errors import GridplanError
 from gridplan.geodesic import distance_matrix
 from gridplan.maps import GridMap, default_map_path, load_map
