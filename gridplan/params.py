@@ -86,22 +86,25 @@ class PlanParams:
     @classmethod
     def from_yaml(cls, path) -> "PlanParams":
         """Load from a YAML config file; errors name the file and the key."""
-        path = Path(path)
-        try:
-            data = yaml.safe_load(path.read_text())
-        except FileNotFoundError:
-            raise ParamError(f"{path}: config file not found") from None
-        except (OSError, UnicodeDecodeError) as exc:
-            raise ParamError(f"{path}: cannot read config file ({exc})") from None
-        except yaml.YAMLError as exc:
-            raise ParamError(f"{path}: not valid YAML ({str(exc).splitlines()[0]})") from None
-        if data is None:
-            data = {}
-        return cls.from_dict(data, where=str(path))
+        data = read_yaml(path, "config file")
+        return cls.from_dict({} if data is None else data, where=str(path))
 
     def to_dict(self) -> dict:
         """Plain data (for plan.json and config files)."""
         return dataclasses.asdict(self)
+
+
+def read_yaml(path, what: str):
+    """Parse a YAML file; a missing, unreadable or malformed file is a ParamError naming it."""
+    path = Path(path)
+    try:
+        return yaml.safe_load(path.read_text())
+    except FileNotFoundError:
+        raise ParamError(f"{path}: {what} not found") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ParamError(f"{path}: cannot read {what} ({exc})") from None
+    except yaml.YAMLError as exc:
+        raise ParamError(f"{path}: not valid YAML ({str(exc).splitlines()[0]})") from None
 
 
 def _check_number(name, value, *, positive, allow_negative=False):

@@ -38,12 +38,11 @@ from concurrent.futures import as_completed as local_as_completed
 from functools import lru_cache
 from pathlib import Path
 
-import yaml
 from tqdm.auto import tqdm
 
 from gridplan.errors import GridplanError, ParamError
 from gridplan.outputs import atomic_write
-from gridplan.params import PlanParams
+from gridplan.params import PlanParams, read_yaml
 
 log = logging.getLogger(__name__)
 
@@ -101,14 +100,7 @@ class SweepSpec:
     def from_yaml(cls, path) -> "SweepSpec":
         """Read and validate a sweep file; errors name the file and the key."""
         path = Path(path)
-        try:
-            data = yaml.safe_load(path.read_text())
-        except FileNotFoundError:
-            raise ParamError(f"{path}: sweep file not found") from None
-        except (OSError, UnicodeDecodeError) as exc:
-            raise ParamError(f"{path}: cannot read sweep file ({exc})") from None
-        except yaml.YAMLError as exc:
-            raise ParamError(f"{path}: not valid YAML ({str(exc).splitlines()[0]})") from None
+        data = read_yaml(path, "sweep file")
         if not isinstance(data, dict):
             raise ParamError(f"{path}: a sweep file is a mapping with keys {', '.join(_KEYS)}")
         unknown = sorted(set(data) - set(_KEYS))
