@@ -43,7 +43,9 @@ def place(grid_or_workspace, *, range_m, method, seed, depot=None, robot_radius_
     start = time.perf_counter()
     workspace = _workspace(grid_or_workspace, depot, robot_radius_m)
     grid = workspace.grid
-    range_px = _range_px(range_m, grid.resolution_m)
+    # a range beyond the farthest pair of cell centres sees no more: clamp it (else the
+    # windows and offset tables grow with the range, not the map)
+    range_px = min(_range_px(range_m, grid.resolution_m), max(1.0, math.hypot(grid.shape[0] - 1, grid.shape[1] - 1)))
     state = CoverState(workspace, range_px)
     phase_s = {"setup": time.perf_counter() - start}
     rng = np.random.default_rng(seed)
