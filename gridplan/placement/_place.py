@@ -20,7 +20,7 @@ from gridplan.workspace import Workspace, make_workspace
 log = logging.getLogger(__name__)
 
 
-def place(grid_or_workspace, *, range_m, method, seed, depot=None, robot_radius_m=0.0, params=None) -> Placement:
+def place(grid_or_workspace, *, range_m, method, seed, depot=None, robot_radius_m=None, params=None) -> Placement:
     """Guards (sensing locations) that together see every observable reachable cell.
 
     ``grid_or_workspace``: a ``GridMap`` (then ``depot`` (x, y) metres and ``robot_radius_m``
@@ -102,11 +102,12 @@ def _seed(seed) -> int:
 
 def _workspace(grid_or_workspace, depot, robot_radius_m) -> Workspace:
     if isinstance(grid_or_workspace, Workspace):
-        if depot is not None or robot_radius_m != grid_or_workspace.robot_radius_m:
+        if depot is not None or robot_radius_m not in (None, grid_or_workspace.robot_radius_m):
             raise ParamError("depot and robot_radius_m belong to the Workspace already given; pass a GridMap to set them")
         return grid_or_workspace
     if isinstance(grid_or_workspace, GridMap):
-        return make_workspace(grid_or_workspace, depot_xy=depot, robot_radius_m=robot_radius_m)
+        return make_workspace(grid_or_workspace, depot_xy=depot,
+                              robot_radius_m=0.0 if robot_radius_m is None else robot_radius_m)
     raise ParamError(f"place needs a GridMap or a Workspace, got {type(grid_or_workspace).__name__}")
 
 
