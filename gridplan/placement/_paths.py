@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 from skimage.graph import MCP_Geometric
 
-from gridplan.certify import exact_visible
+from gridplan._los import segments_free
 
 
 def last_segment_to_nearest_guard(cspace: np.ndarray, p, guards_rc: np.ndarray, radius_px: int):
@@ -44,10 +44,11 @@ def last_segment_to_nearest_guard(cspace: np.ndarray, p, guards_rc: np.ndarray, 
         return None
     nearest = reached[int(np.argmin(costs[reached[:, 0], reached[:, 1]]))]
     path = np.asarray(mcp.traceback(tuple(nearest)))  # from p to the guard
-    start = path[0]
-    last = path[1] if len(path) > 1 else path[0]
-    for cell in path[1:]:
-        if not exact_visible(local, start, cell, np.inf):
-            break
-        last = cell
-    return last + (r0, c0)
+    if len(path) == 1:
+        return path[0] + (r0, c0)
+    # the exact centre-to-centre test of every path cell from p at once; for segments between
+    # cell centres "stays in closed free cells" (_los) is the same relation as exact_visible
+    seen = segments_free(local, np.repeat(path[:1] + 0.5, len(path) - 1, axis=0), path[1:] + 0.5)
+    blocked = np.flatnonzero(~seen)
+    upto = len(seen) if len(blocked) == 0 else max(int(blocked[0]), 1)
+    return path[upto] + (r0, c0)
