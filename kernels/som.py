@@ -22,6 +22,15 @@ Two spaces share the loop (``mode``):
 The kernel is pure and knows nothing of ``jit``/``vmap``: :func:`som_winners` maps a PRNG key to
 each guard's winning neuron; ``gridplan.routing`` jits it once and vmaps it over seeds.
 
+Padding (one compilation for many sizes): :func:`make_problem` can pad a problem to ``pad_to``
+guards. The real guard count ``n`` is then a traced value: only the ``n`` real guards are
+presented (a loop with a traced trip count), the real ``M = ceil(2 n / m)`` neurons per ring
+are used and the padded ones are inhibited for good, never move and never enter a ring length.
+The guard order of an epoch is a stable sort of ``n_pad`` random 32-bit words with the padded
+guards' words set to the largest value; the words are a prefix-consistent function of the key,
+so a padded run presents the same guards in the same order as the unpadded run and gives the
+same winners (up to float summation order in the ring lengths).
+
 Example (Euclidean, 4 guards around a depot at the origin, 2 robots)::
 
     >>> import jax, jax.numpy as jnp
@@ -39,6 +48,7 @@ from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 MODES = ("euclidean", "graph")
 
@@ -70,16 +80,27 @@ class SOMParams:
     def initial_gain(self, n_guards: int) -> float:
         return 12.41 * n_guards + 0.06 if self.gain0 is None else float(self.gain0)
 
+    def reach_slots(self, M: int) -> int:
+        """Largest ring distance of a neighbour that moves: ``delta < neighbourhood_fraction * M``
+        (at most ``(M - 1) // 2``, so that the window does not wrap onto itself)."""
+        return max(0, min(math.ceil(self.neighbourhood_fraction * M) - 1, (M - 1) // 2))
+
 
 class SOMProblem(NamedTuple):
-    """Arrays of one instance (all points, depot included, indexed 0..N-1)."""
+    """Arrays of one instance (all points, depot included, indexed 0..N-1), maybe padded.
+
+    Padded: ``guards`` has ``n_pad`` entries, the first ``n_guards`` are the real guards (the
+    rest point at the depot and are never presented); padded points after the real ones have
+    zero distances and are referenced by nothing.
+    """
 
     xy: jax.Array        # (N, 2) coordinates: the Euclidean space; start directions in graph mode
     dist: jax.Array      # (N, N) shortest-path lengths (graph mode; Euclidean in euclidean mode)
-    guards: jax.Array    # (n,) int32 point indices of the guards (every point but the depot)
+    guards: jax.Array    # (n_pad,) int32 point indices of the guards (every point but the depot)
     depot: jax.Array     # () int32
     scale: jax.Array     # () largest depot-to-point distance
     stop_distance: jax.Array  # () termination distance
+    n_guards: jax.Array  # () int32 real guards (the first n_guards of ``guards``)
 
 
 class EdgeNeurons(NamedTuple):
@@ -92,32 +113,50 @@ class EdgeNeurons(NamedTuple):
 
 
 class SOMOutput(NamedTuple):
-    winner: jax.Array     # (n,) flat neuron index ring * M + slot of each guard's last winner
+    winner: jax.Array     # (n_pad,) flat neuron index ring * M_pad + slot of each guard's last winner
     epochs: jax.Array     # () epochs run
     converged: jax.Array  # () bool: stopped by the distance rule, not by max_epochs
 
 
 class _State(NamedTuple):
-    neurons: PointNeurons | EdgeNeurons   # fields (m, M)
+    neurons: PointNeurons | EdgeNeurons   # fields (m, M_pad)
     ring_length: jax.Array             # (m,)
     gain: jax.Array                    # ()
     key: jax.Array
     epoch: jax.Array                   # ()
-    winner: jax.Array                  # (n,)
+    winner: jax.Array                  # (n_pad,)
+    sequence: jax.Array                # (n_pad,) winners in presentation order (scratch)
     converged: jax.Array               # () bool
 
 
-def make_problem(xy, dist, *, depot: int, stop_distance=None, stop_fraction: float = 1e-3) -> SOMProblem:
-    """Pack validated host arrays into a :class:`SOMProblem` (float32). ``dist=None``: Euclidean."""
-    xy = jnp.asarray(xy, jnp.float32)
+def make_problem(xy, dist, *, depot: int, stop_distance=None, stop_fraction: float = 1e-3,
+                 pad_to: int | None = None) -> SOMProblem:
+    """Pack validated host arrays into a :class:`SOMProblem` (float32). ``dist=None``: Euclidean.
+
+    ``pad_to``: pad to this many guards (at least the real count) so that problems of
+    different sizes share one compiled kernel.
+    """
+    xy = np.asarray(xy, np.float64)
     if dist is None:
-        dist = jnp.linalg.norm(xy[:, None, :] - xy[None, :, :], axis=-1)
-    dist = jnp.asarray(dist, jnp.float32)
+        dist = np.linalg.norm(xy[:, None, :] - xy[None, :, :], axis=-1)
+    dist = np.asarray(dist, np.float64)
     n_points = xy.shape[0]
-    guards = jnp.array([i for i in range(n_points) if i != depot], jnp.int32)
-    scale = jnp.maximum(jnp.max(dist[depot]), 1e-12)
-    stop = stop_fraction * scale if stop_distance is None else jnp.float32(stop_distance)
-    return SOMProblem(xy, dist, guards, jnp.int32(depot), scale, jnp.asarray(stop, jnp.float32))
+    n = n_points - 1
+    n_pad = n if pad_to is None else int(pad_to)
+    if n_pad < n:
+        raise ValueError(f"pad_to={n_pad} is below the {n} guards")
+    N = n_pad + 1
+    xy_p = np.empty((N, 2), np.float32)
+    xy_p[:n_points] = xy
+    xy_p[n_points:] = xy[depot]
+    dist_p = np.zeros((N, N), np.float32)
+    dist_p[:n_points, :n_points] = dist
+    guards = np.full(n_pad, depot, np.int32)
+    guards[:n] = [i for i in range(n_points) if i != depot]
+    scale = max(float(np.float32(dist_p[depot].max())), 1e-12)
+    stop = stop_fraction * np.float32(scale) if stop_distance is None else stop_distance
+    return SOMProblem(jnp.asarray(xy_p), jnp.asarray(dist_p), jnp.asarray(guards), jnp.int32(depot),
+                      jnp.float32(scale), jnp.float32(stop), jnp.int32(n))
 
 
 # --- the Euclidean space: neurons are points, one array per coordinate (fast under vmap) ------
@@ -128,31 +167,53 @@ class PointNeurons(NamedTuple):
     y: jax.Array
 
 
+def _last(nr, index):
+    """Neuron ``index`` (a traced scalar) of the last axis, with that axis removed."""
+    return jax.tree.map(lambda z: jnp.take(z, index, axis=-1), nr)
+
+
+def _shift(nr):
+    """``q[..., k] = nr[..., k + 1]`` (the last one wraps; it is masked by the caller)."""
+    return jax.tree.map(lambda z: jnp.roll(z, -1, axis=-1), nr)
+
+
+def _ring_length(space, prob, ring, M):
+    """Length depot -> ring[..., 0] -> ... -> ring[..., M-1] -> depot (the first M slots)."""
+    inner = space.between(prob, ring, _shift(ring))
+    slots = jnp.arange(inner.shape[-1])
+    inner = jnp.where(slots < M - 1, inner, 0.0).sum(-1)
+    first = jax.tree.map(lambda z: z[..., 0], ring)
+    return inner + (space.dist_to(prob, first, prob.depot) + space.dist_to(prob, _last(ring, M - 1), prob.depot))
+
+
 class _Euclidean:
     @staticmethod
-    def init(key, prob: SOMProblem, m: int, M: int, radius):
+    def init(key, prob: SOMProblem, m: int, M_pad: int, M, n, radius):
         theta0 = jax.random.uniform(key, (), maxval=2 * jnp.pi)
         theta = theta0 + 2 * jnp.pi * jnp.arange(m) / m                      # (m,) ring directions
         cx = prob.xy[prob.depot, 0] + radius * jnp.cos(theta)
         cy = prob.xy[prob.depot, 1] + radius * jnp.sin(theta)
-        phi = theta[:, None] + jnp.pi + 2 * jnp.pi * (jnp.arange(M) + 1) / (M + 1)  # (m, M)
+        phi = theta[:, None] + jnp.pi + 2 * jnp.pi * (jnp.arange(M_pad) + 1) / (M + 1).astype(jnp.float32)
         return PointNeurons(cx[:, None] + radius * jnp.cos(phi), cy[:, None] + radius * jnp.sin(phi))
 
     @staticmethod
+    def toward(prob, nr, x):
+        """What winner search and move need of each neuron w.r.t. point ``x``."""
+        dx, dy = prob.xy[x, 0] - nr.x, prob.xy[x, 1] - nr.y
+        return dx, dy, jnp.sqrt(dx**2 + dy**2)
+
+    @staticmethod
     def dist_to(prob, nr, x):
-        return jnp.sqrt((nr.x - prob.xy[x, 0]) ** 2 + (nr.y - prob.xy[x, 1]) ** 2)
+        return _Euclidean.toward(prob, nr, x)[2]
 
     @staticmethod
-    def move(prob, nr, x, frac):
-        return PointNeurons(nr.x + frac * (prob.xy[x, 0] - nr.x), nr.y + frac * (prob.xy[x, 1] - nr.y))
+    def move(prob, nr, x, frac, toward):
+        dx, dy, _ = toward
+        return PointNeurons(nr.x + frac * dx, nr.y + frac * dy)
 
     @staticmethod
-    def ring_length(prob, ring):
-        """Length depot -> ring[..., 0] -> ... -> ring[..., -1] -> depot, over the last axis."""
-        inner = jnp.sqrt(jnp.diff(ring.x, axis=-1) ** 2 + jnp.diff(ring.y, axis=-1) ** 2).sum(-1)
-        ends = _Euclidean.dist_to(prob, jax.tree.map(lambda z: z[..., jnp.array([0, -1])], ring),
-                                  prob.depot)
-        return inner + ends.sum(-1)
+    def between(prob, p, q):
+        return jnp.sqrt((q.x - p.x) ** 2 + (q.y - p.y) ** 2)
 
 
 # --- the graph space: neurons on shortest paths between points ----------------------------------
@@ -162,39 +223,40 @@ def _safe(x):
 
 class _Graph:
     @staticmethod
-    def init(key, prob: SOMProblem, m: int, M: int, radius):
-        n = prob.guards.shape[0]
+    def init(key, prob: SOMProblem, m: int, M_pad: int, M, n, radius):
+        n_pad = prob.guards.shape[0]
         rel = prob.xy[prob.guards] - prob.xy[prob.depot]
-        by_angle = prob.guards[jnp.argsort(jnp.arctan2(rel[:, 1], rel[:, 0]))]
+        angle = jnp.where(jnp.arange(n_pad) < n, jnp.arctan2(rel[:, 1], rel[:, 0]), jnp.inf)
+        by_angle = prob.guards[jnp.argsort(angle)]
         offset = jax.random.randint(key, (), 0, n)
-        q = jnp.arange(m * M)
-        target = by_angle[(q * n // (m * M) + offset) % n].reshape(m, M)
+        q = jnp.arange(m)[:, None] * M + jnp.arange(M_pad)                 # (m, M_pad)
+        target = by_angle[(q * n // (m * M) + offset) % n]
         length = prob.dist[prob.depot, target]
         t = jnp.where(length > 0, jnp.minimum(radius / _safe(length), 0.5), 0.0)
-        a = jnp.full((m, M), prob.depot, jnp.int32)
+        a = jnp.full((m, M_pad), prob.depot, jnp.int32)
         return EdgeNeurons(a, target.astype(jnp.int32), t, length)
 
     @staticmethod
-    def _via(prob, nr, x):
-        da = nr.t * nr.length + prob.dist[nr.a, x]
-        db = (1 - nr.t) * nr.length + prob.dist[nr.b, x]
-        return da, db
+    def toward(prob, nr, x):
+        d_ax, d_bx = prob.dist[nr.a, x], prob.dist[nr.b, x]
+        da = nr.t * nr.length + d_ax
+        db = (1 - nr.t) * nr.length + d_bx
+        return da, db, jnp.minimum(da, db), d_ax, d_bx
 
     @staticmethod
     def dist_to(prob, nr, x):
-        da, db = _Graph._via(prob, nr, x)
-        return jnp.minimum(da, db)
+        return _Graph.toward(prob, nr, x)[2]
 
     @staticmethod
-    def move(prob, nr, x, frac):
-        da, db = _Graph._via(prob, nr, x)
+    def move(prob, nr, x, frac, toward):
+        da, db, dmin, d_ax, d_bx = toward
         via_a = da <= db
-        step = frac * jnp.minimum(da, db)
+        step = frac * dmin
         off = jnp.where(via_a, nr.t * nr.length, (1 - nr.t) * nr.length)   # neuron -> end point
         end = jnp.where(via_a, nr.a, nr.b)
         stay = step <= off
         t_same = nr.t + jnp.where(via_a, -step, step) / _safe(nr.length)
-        d_end = prob.dist[end, x]
+        d_end = jnp.where(via_a, d_ax, d_bx)                                # dist[end, x]
         t_next = jnp.clip((step - off) / _safe(d_end), 0.0, 1.0)
         return EdgeNeurons(
             a=jnp.where(stay, nr.a, end),
@@ -204,7 +266,7 @@ class _Graph:
         )
 
     @staticmethod
-    def _between(prob, p: EdgeNeurons, q: EdgeNeurons):
+    def between(prob, p: EdgeNeurons, q: EdgeNeurons):
         ends_p = ((p.a, p.t * p.length), (p.b, (1 - p.t) * p.length))
         ends_q = ((q.a, q.t * q.length), (q.b, (1 - q.t) * q.length))
         best = jnp.full(p.t.shape, jnp.inf, p.t.dtype)
@@ -216,73 +278,79 @@ class _Graph:
         best = jnp.where(same, jnp.minimum(best, jnp.abs(p.t - q.t) * p.length), best)
         return jnp.where(flipped, jnp.minimum(best, jnp.abs(p.t - (1 - q.t)) * p.length), best)
 
-    @staticmethod
-    def ring_length(prob, ring: EdgeNeurons):
-        """Length depot -> ring[..., 0] -> ... -> ring[..., -1] -> depot, over the last axis."""
-        inner = _Graph._between(prob, jax.tree.map(lambda z: z[..., :-1], ring),
-                                jax.tree.map(lambda z: z[..., 1:], ring))
-        ends = jax.tree.map(lambda z: z[..., jnp.array([0, -1])], ring)
-        return inner.sum(-1) + _Graph.dist_to(prob, ends, prob.depot).sum(-1)
-
 
 _SPACES = {"euclidean": _Euclidean, "graph": _Graph}
 
 
-def _flat(neurons):
-    return jax.tree.map(lambda z: z.reshape(-1), neurons)
+def _table(values, dtype):
+    return jnp.asarray(np.asarray(values, dtype))
 
 
 def som_winners(key: jax.Array, prob: SOMProblem, *, m: int, params: SOMParams, mode: str) -> SOMOutput:
-    """Run the SOM for one PRNG key; return each guard's winning neuron (flat ``ring * M + slot``).
+    """Run the SOM for one PRNG key; return each guard's winning neuron (flat ``ring * M_pad + slot``).
 
-    ``m``, ``params`` and ``mode`` are static. Guard ``prob.guards[i]`` gets ``out.winner[i]``;
-    sorting guards by winner gives the routes (ring ``winner // M``, in slot order).
+    ``m``, ``params`` and ``mode`` are static; ``M_pad`` is the neuron count per ring of the
+    padded guard count. Guard ``prob.guards[i]`` (``i < n_guards``) gets ``out.winner[i]``;
+    sorting guards by winner gives the routes (ring ``winner // M_pad``, in slot order).
     """
     space = _SPACES[mode]
-    n = prob.guards.shape[0]
-    M = params.neurons_per_ring(n, m)
-    slots = jnp.arange(M)
+    n_pad = prob.guards.shape[0]
+    M_pad = params.neurons_per_ring(n_pad, m)
+    n = prob.n_guards
+    # the host's integer / float64 rules, as tables indexed by the traced sizes
+    M = _table([params.neurons_per_ring(k, m) for k in range(n_pad + 1)], np.int32)[n]
+    reach = _table([params.reach_slots(k) for k in range(M_pad + 1)], np.int32)[M]
+    gain0 = _table([params.initial_gain(k) for k in range(n_pad + 1)], np.float32)[n]
+    slots = jnp.arange(M_pad)
+    rings = jnp.arange(m)
+    flat_index = rings[:, None] * M_pad + slots
+    padded_neuron = jnp.broadcast_to(slots >= M, (m, M_pad))
 
-    flat_index = jnp.arange(m * M).reshape(m, M)
-    reach_slots = min(math.ceil(params.neighbourhood_fraction * M) - 1, (M - 1) // 2)
-    offsets = jnp.arange(-reach_slots, reach_slots + 1)      # the slots with delta < 0.2 M
-
-    def present(carry, x_pos):
-        neurons, length, inhibited, winner, gain, ring_order, ring_rank = carry
-        x = prob.guards[x_pos]
+    def present(i, carry):
+        neurons, length, inhibited, sequence, gain, order, ring_order, ring_rank = carry
+        x = prob.guards[order[i]]
         weight = (length / jnp.maximum(jnp.mean(length), 1e-30)) ** params.weight_power
-        score = jnp.where(inhibited, jnp.inf, weight[:, None] * space.dist_to(prob, neurons, x))
+        toward = space.toward(prob, neurons, x)
+        score = jnp.where(inhibited, jnp.inf, weight[:, None] * toward[2])
         # argmin by two plain min-reductions (XLA's CPU argmin is ~5x slower); ties go to the
         # ring first in this epoch's random order, then to the lower slot.
         tied = score == jnp.min(score)
-        code = jnp.min(jnp.where(tied, ring_rank[:, None] * M + slots, m * M))
-        r, j = ring_order[code // M], code % M
-        window = (j + offsets) % M                           # only these neurons move
-        frac = params.mu * jnp.exp(-(offsets**2) / gain**2)
-        moved = space.move(prob, jax.tree.map(lambda z: z[r, window], neurons), x, frac)
-        neurons = jax.tree.map(lambda z, w: z.at[r, window].set(w), neurons, moved)
-        length = length.at[r].set(space.ring_length(prob, jax.tree.map(lambda z: z[r], neurons)))
-        carry = (neurons, length, inhibited | (flat_index == r * M + j),
-                 winner.at[x_pos].set(r * M + j), gain, ring_order, ring_rank)
-        return carry, None
+        code = jnp.min(jnp.where(tied, ring_rank[:, None] * M_pad + slots, m * M_pad))
+        r, j = ring_order[code // M_pad], code % M_pad
+        # the neighbourhood: ring distance delta <= reach on ring r, as a mask (no scatter)
+        diff = jnp.abs(slots - j)
+        delta = jnp.minimum(diff, M - diff)
+        moving = (rings[:, None] == r) & (delta <= reach) & (slots < M)
+        frac = jnp.where(moving, params.mu * jnp.exp(-(delta**2) / gain**2), 0.0)
+        moved = space.move(prob, neurons, x, frac, toward)
+        neurons = jax.tree.map(lambda new, old: jnp.where(moving, new, old), moved, neurons)
+        ring = jax.tree.map(lambda z: z[r], neurons)
+        length = jnp.where(rings == r, _ring_length(space, prob, ring, M), length)
+        win = r * M_pad + j
+        sequence = jax.lax.dynamic_update_index_in_dim(sequence, win, i, 0)
+        return (neurons, length, inhibited | (flat_index == win), sequence, gain, order,
+                ring_order, ring_rank)
 
     def epoch(s: _State) -> _State:
         key, k_guards, k_rings = jax.random.split(s.key, 3)
-        order = jax.random.permutation(k_guards, n)
+        words = jax.random.bits(k_guards, (n_pad,), jnp.uint32)
+        words = jnp.where(jnp.arange(n_pad) < n, words, jnp.uint32(0xFFFFFFFF))
+        order = jnp.argsort(words, stable=True)          # the real guards first
         ring_order = jax.random.permutation(k_rings, m)
         ring_rank = jnp.argsort(ring_order)
-        inhibited = jnp.zeros((m, M), bool)
-        carry = (s.neurons, s.ring_length, inhibited, s.winner, s.gain, ring_order, ring_rank)
-        (neurons, length, _, winner, *_), _ = jax.lax.scan(present, carry, order)
-        won = jax.tree.map(lambda z: z[winner], _flat(neurons))
-        gap = space.dist_to(prob, won, prob.guards)
+        carry = (s.neurons, s.ring_length, padded_neuron, s.sequence, s.gain, order, ring_order,
+                 ring_rank)
+        neurons, length, _, sequence, *_ = jax.lax.fori_loop(0, n, present, carry)
+        winner = s.winner.at[order].set(sequence)
+        won = jax.tree.map(lambda z: z.reshape(-1)[winner], neurons)
+        gap = jnp.where(jnp.arange(n_pad) < n, space.dist_to(prob, won, prob.guards), 0.0)
         return _State(neurons, length, (1 - params.alpha) * s.gain, key, s.epoch + 1, winner,
-                      jnp.max(gap) <= prob.stop_distance)
+                      sequence, jnp.max(gap) <= prob.stop_distance)
 
     k_init, key = jax.random.split(key)
-    neurons = space.init(k_init, prob, m, M, params.init_radius_fraction * prob.scale)
-    length = space.ring_length(prob, neurons)
-    state = _State(neurons, length, jnp.float32(params.initial_gain(n)), key, jnp.int32(0),
-                   jnp.zeros(n, jnp.int32), jnp.bool_(False))
+    neurons = space.init(k_init, prob, m, M_pad, M, n, params.init_radius_fraction * prob.scale)
+    length = _ring_length(space, prob, neurons, M)
+    zeros = jnp.zeros(n_pad, jnp.int32)
+    state = _State(neurons, length, gain0, key, jnp.int32(0), zeros, zeros, jnp.bool_(False))
     state = jax.lax.while_loop(lambda s: (s.epoch < params.max_epochs) & ~s.converged, epoch, state)
     return SOMOutput(state.winner, state.epoch, state.converged)

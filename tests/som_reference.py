@@ -93,7 +93,8 @@ def som_reference(key, xy, dist, depot, m, params: SOMParams, mode):
     winner = [0] * n
     for epoch in range(params.max_epochs):
         key, k_guards, k_rings = jax.random.split(key, 3)
-        order = np.asarray(jax.random.permutation(k_guards, n))
+        words = np.asarray(jax.random.bits(k_guards, (n,), 'uint32'))
+        order = np.argsort(words, kind="stable")     # the kernel's guard order
         ring_order = np.asarray(jax.random.permutation(k_rings, m))
         inhibited = np.zeros((m, M), bool)
         for pos in order:

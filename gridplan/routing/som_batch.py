@@ -1,7 +1,9 @@
 """Run the SOM kernel for many seeds in one jitted, vmapped call and read the routes out.
 
 ``jax.jit`` is applied once here (the kernel knows nothing of it); a second call with new seeds
-and the same shapes reuses the compiled code.
+and the same shapes reuses the compiled code. Problems are padded to a few bucket sizes
+(:func:`bucket_size`), so that guard counts of one bucket share one compilation; the padded
+guards and neurons are masked in the kernel and never appear in a route.
 
 Example::
 
@@ -19,6 +21,16 @@ import numpy as np
 
 from gridplan.kernels.som import SOMParams, make_problem, som_winners
 
+BUCKET_STEP_MIN = 32
+
+
+def bucket_size(n_guards: int) -> int:
+    """The padded guard count of ``n_guards``: a multiple of ``max(32, 2**(floor(log2 n) - 3))``,
+    so at most 8 buckets per doubling and at most 12.5 % padding above 256 guards."""
+    n = max(int(n_guards), 1)
+    step = max(BUCKET_STEP_MIN, 1 << max(n.bit_length() - 4, 0))
+    return -(-n // step) * step
+
 
 def _batch(keys, prob, m, params, mode):
     return jax.vmap(lambda k: som_winners(k, prob, m=m, params=params, mode=mode))(keys)
@@ -29,23 +41,24 @@ som_batch = jax.jit(_batch, static_argnames=("m", "params", "mode"))
 
 
 def som_routes(xy, dist, *, depot: int, m: int, seeds, params: SOMParams = SOMParams(),
-               mode: str | None = None) -> list[list[list[int]]]:
+               mode: str | None = None, pad: bool = True) -> list[list[list[int]]]:
     """SOM routes for each seed: ``[seed][robot] -> point indices`` (depot excluded).
 
     ``dist=None`` runs the Euclidean SOM on ``xy``; with a matrix, ``mode`` defaults to
-    ``"graph"`` (neurons on shortest paths).
+    ``"graph"`` (neurons on shortest paths). ``pad``: pad to :func:`bucket_size` guards.
     """
     mode = mode or ("euclidean" if dist is None else "graph")
+    n = len(xy) - 1
     prob = make_problem(xy, dist, depot=depot, stop_distance=params.stop_distance,
-                        stop_fraction=params.stop_fraction)
+                        stop_fraction=params.stop_fraction, pad_to=bucket_size(n) if pad else None)
     keys = jax.vmap(jax.random.key)(jnp.asarray(seeds, jnp.uint32))
     out = som_batch(keys, prob, m=m, params=params, mode=mode)
-    winner = np.asarray(out.winner)
-    guards = np.asarray(prob.guards)
-    M = params.neurons_per_ring(len(guards), m)
+    winner = np.asarray(out.winner)[:, :n]
+    guards = np.asarray(prob.guards)[:n]
+    M_pad = params.neurons_per_ring(len(prob.guards), m)
     routes = []
     for w in winner:
         order = np.argsort(w, kind="stable")
-        ring = w[order] // M
+        ring = w[order] // M_pad
         routes.append([guards[order[ring == r]].tolist() for r in range(m)])
     return routes
