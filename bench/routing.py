@@ -3,11 +3,14 @@
 Batch scaling: wall time of ``solve_minmax`` (and of the SOM alone) for 1, 16, 64, 256 seeds on
 a seeded random set of --n points (default 300, m = 4), warm (compile timed separately).
 Random 200 / 400 point sets: improved best-of---seeds vs OR-Tools' MinMax model at the same
-wall time, with the number of robots each actually uses. (The real-map part is added with
-the geodesic distances.)
+wall time, with the number of robots each actually uses. Map batch scaling: the same on a
+real map's guards (``--map``, default ``office_a.png`` at 0.05 m, range 2.3 m: about 280
+guards, m = 4) with geodesic distances (graph-mode SOM), plus the compilations that a second
+placement seed (another guard count, same bucket) costs.
 
     python bench/routing.py                 # a few minutes
-    python bench/routing.py --seed-counts 1 16 --sizes 200
+    python bench/routing.py --seed-counts 1 16 --sizes 200 --skip-random
+    python bench/routing.py --only-map --seed-counts 1 16 64
 """
 from __future__ import annotations
 
@@ -19,7 +22,7 @@ import time
 import numpy as np
 
 from gridplan.routing import solve_minmax
-from gridplan.routing.som_batch import som_routes
+from gridplan.routing.som_batch import bucket_size, som_batch, som_routes
 from mtsp import euclidean, ortools_minmax
 
 
@@ -40,6 +43,39 @@ def batch_scaling(n: int, m: int, seed_counts) -> None:
         total = _wall(lambda: solve_minmax(xy, m=m, seeds=s))
         one = one or total
         print(f"| {s} | {som_s:.2f} | {total:.2f} | {total / one:.1f} | {first:.2f} |", flush=True)
+
+
+def _median_wall(fn, repeats: int) -> float:
+    return float(np.median([_wall(fn) for _ in range(repeats)]))
+
+
+def map_scaling(map_path: str, resolution_m: float, range_m: float, m: int, seed_counts,
+                repeats: int) -> None:
+    from gridplan.params import MapParams, PlanParams
+    from gridplan.plan import place_guards, prepare
+
+    params = PlanParams(range_m=range_m, robots=m, map=MapParams(resolution_m=resolution_m))
+    _, ws = prepare(map_path, params)
+    placed = [place_guards(ws, params, seed) for seed in (0, 1)]
+    xy, dist = placed[0].points_xy, placed[0].lengths_m
+    n = len(xy) - 1
+    print(f"\n### Batch scaling on a map: {map_path} ({resolution_m} m/px), range {range_m} m, "
+          f"{n} guards (bucket {bucket_size(n)}), m = {m}, geodesic distances\n")
+    print("| seeds | SOM s | solve_minmax s | x one seed (solve) | first call s |\n|---|---|---|---|---|")
+    one = None
+    for s in seed_counts:
+        first = _wall(lambda: solve_minmax(xy, m=m, seeds=s, distances=dist))
+        reps = repeats if s <= 16 else 1
+        som_s = _median_wall(lambda: som_routes(xy, dist, depot=0, m=m, seeds=range(s)), reps)
+        total = _median_wall(lambda: solve_minmax(xy, m=m, seeds=s, distances=dist), reps)
+        one = one or total
+        print(f"| {s} | {som_s:.2f} | {total:.2f} | {total / one:.1f} | {first:.2f} |", flush=True)
+    xy1, dist1 = placed[1].points_xy, placed[1].lengths_m
+    before = som_batch._cache_size()
+    wall = _wall(lambda: solve_minmax(xy1, m=m, seeds=seed_counts[-1], distances=dist1))
+    print(f"- placement seed 1: {len(xy1) - 1} guards (bucket {bucket_size(len(xy1) - 1)}), "
+          f"{som_batch._cache_size() - before} new SOM compilation(s), {wall:.2f} s for "
+          f"{seed_counts[-1]} seeds")
 
 
 def random_vs_ortools(sizes, m: int, seeds: int) -> None:
@@ -65,10 +101,20 @@ def main(argv=None):
     ap.add_argument("--sizes", nargs="+", type=int, default=[200, 400])
     ap.add_argument("--random-m", type=int, default=8)
     ap.add_argument("--random-seeds", type=int, default=16)
+    ap.add_argument("--map", default="../shared/maps/ipa/office_a.png")
+    ap.add_argument("--resolution", type=float, default=0.05)
+    ap.add_argument("--range", type=float, default=2.3)
+    ap.add_argument("--repeats", type=int, default=3, help="median of this many (<= 16 seeds)")
+    ap.add_argument("--only-map", action="store_true")
+    ap.add_argument("--skip-random", action="store_true")
     args = ap.parse_args(argv)
-    print(f"machine: {platform.node()} {platform.machine()}, {os.cpu_count()} CPUs")
-    batch_scaling(args.n, args.m, args.seed_counts)
-    random_vs_ortools(args.sizes, args.random_m, args.random_seeds)
+    print(f"machine: {platform.node()} {platform.machine()}, {os.cpu_count()} CPUs, "
+          f"load average {os.getloadavg()[0]:.1f}")
+    if not args.only_map:
+        batch_scaling(args.n, args.m, args.seed_counts)
+    map_scaling(args.map, args.resolution, args.range, args.m, args.seed_counts, args.repeats)
+    if not (args.only_map or args.skip_random):
+        random_vs_ortools(args.sizes, args.random_m, args.random_seeds)
 
 
 if __name__ == "__main__":

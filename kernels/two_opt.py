@@ -46,10 +46,9 @@ def two_opt_batch(tours: np.ndarray, sizes: np.ndarray, dist: np.ndarray, *, tol
         if active.size == 0:
             break
         t = tours[active]
-        a, b = t[:, :-1], t[:, 1:]
-        edge = dist[a, b]
-        gain = (edge[:, :, None] + edge[:, None, :]
-                - dist[a[:, :, None], a[:, None, :]] - dist[b[:, :, None], b[:, None, :]])
+        sub = dist[t[:, :, None], t[:, None, :]]          # one gather: the tours' sub-matrices
+        edge = np.diagonal(sub, offset=1, axis1=1, axis2=2)
+        gain = edge[:, :, None] + edge[:, None, :] - sub[:, :-1, :-1] - sub[:, 1:, 1:]
         valid = (j_idx > i_idx + 1) & (j_idx[None] <= sizes[active][:, None, None])
         gain = np.where(valid, gain, -np.inf)
         best = gain.reshape(len(active), -1).argmax(axis=1)
