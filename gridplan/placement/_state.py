@@ -55,6 +55,7 @@ class CoverState:
         self.border = border_of(self.uncovered)
         self.guards: list[tuple[int, int]] = []
         self.windows: list[np.ndarray] = []
+        self._guard_index: dict[tuple[int, int], int] = {}
         self.deferred: list[tuple[int, int]] = []
 
     @property
@@ -83,6 +84,11 @@ class CoverState:
             window = complete_window(self.padded_free, rc, window, self.range_px)
         self.coverage.subtract(rc, window)
         self._remove(rc, window)
+        if rc in self._guard_index:  # a rule proposed a cell that is a guard already: one guard
+            i = self._guard_index[rc]
+            self.windows[i] = self.windows[i] | window
+            return
+        self._guard_index[rc] = len(self.guards)
         self.guards.append(rc)
         self.windows.append(window)
 
