@@ -101,7 +101,7 @@ def main(argv=None):
     ap.add_argument("--sizes", nargs="+", type=int, default=[200, 400])
     ap.add_argument("--random-m", type=int, default=8)
     ap.add_argument("--random-seeds", type=int, default=16)
-    ap.add_argument("--map", default="../shared/maps/ipa/office_a.png")
+    ap.add_argument("--map", default="/work/shared/maps/ipa/office_a.png")
     ap.add_argument("--resolution", type=float, default=0.05)
     ap.add_argument("--range", type=float, default=2.3)
     ap.add_argument("--repeats", type=int, default=3, help="median of this many (<= 16 seeds)")
