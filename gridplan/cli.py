@@ -67,6 +67,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--placements", type=_integer, help="placement seeds (default 1)")
     p.add_argument("--routings", type=_integer, help="routing seeds per placement, batched (default 16)")
     p.add_argument("--seed", type=_integer, help="first seed (default 0)")
+    p.add_argument("--cell", dest="cell_m", type=_number,
+                   help="planning cell in metres, a multiple of the map's resolution: placement and routes on "
+                        "that coarser grid, certificate at the map's own (default: the map's, or coarser "
+                        "above max_cells)")
+    p.add_argument("--memory-budget", dest="memory_budget_gib", type=_number,
+                   help="refuse maps estimated to need more GiB (default 8)")
     p.add_argument("--config", help="YAML file of PlanParams; flags given here override it")
     p.add_argument("--out", help="output folder (default ./gridplan-out/<map name>/)")
     p.add_argument("--format", default=",".join(_formats()),
@@ -111,7 +117,7 @@ def _plan_params(args):
 
     base = PlanParams.from_yaml(args.config) if args.config else PlanParams()
     overrides = {k: getattr(args, k) for k in ("range_m", "robots", "start_xy", "method", "robot_radius_m",
-                                               "placements", "routings", "seed")
+                                               "placements", "routings", "seed", "cell_m", "memory_budget_gib")
                  if getattr(args, k) is not None}
     data = base.to_dict() | overrides
     if args.resolution_m is not None:
@@ -124,6 +130,8 @@ def _summary(plan) -> str:
         f"map        {plan.map_summary['source']} ({plan.map_summary['width_px']}x{plan.map_summary['height_px']} px, "
         f"{plan.map_summary['resolution_m']:g} m/px)",
         f"guards     {len(plan.guards_xy)}",
+        *([f"planning   {plan.map_summary['planning']['cell_m']:g} m cells (certificate at the map's resolution)"]
+          if plan.map_summary.get("planning", {}).get("factor", 1) > 1 else []),
         f"coverage   {plan.coverage_fraction:.4f} of {plan.certificate['observable_cells']} observable cells "
         f"(certified; {plan.certificate['unobservable_cells']} unobservable, "
         f"{plan.map_summary['unreachable_free_cells']} unreachable)",

@@ -40,6 +40,11 @@ class PlanParams:
     ``start_xy``: the depot in the map's world frame (metres); None picks the default depot
     (``gridplan.workspace``). ``placements`` x ``routings`` runs: placement seeds ``seed + i``,
     routing seeds ``seed + j`` (each placement's routings are one batched call).
+
+    ``cell_m``: planning resolution, a multiple of the map's (placement and routes on that grid,
+    the certificate and its repair at the map's own; ``gridplan.coarse``); None: the map's own,
+    unless it has more than ``max_cells`` cells (None: never coarser). ``memory_budget_gib``:
+    a plan estimated to need more is refused up front (None: no check).
     """
 
     range_m: float = 3.0
@@ -50,6 +55,9 @@ class PlanParams:
     placements: int = 1
     routings: int = 16
     seed: int = 0
+    cell_m: float | None = None
+    max_cells: int | None = 6_000_000
+    memory_budget_gib: float | None = 8.0
     map: MapParams = MapParams()
     rds: RDSParams = RDSParams()
     bp: BPParams = BPParams()
@@ -68,6 +76,12 @@ class PlanParams:
                 raise ParamError(f"start must be two numbers x, y in metres, got {self.start_xy!r}")
             for v in self.start_xy:
                 _check_number("start", v, positive=False, allow_negative=True)
+        if self.cell_m is not None:
+            _check_number("cell_m", self.cell_m, positive=True)
+        if self.max_cells is not None:
+            _check_count("max_cells", self.max_cells)
+        if self.memory_budget_gib is not None:
+            _check_number("memory_budget_gib", self.memory_budget_gib, positive=True)
         get_method(self.method)  # the registry names the known methods
 
     @property

@@ -18,6 +18,8 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from gridplan._version import __version__
+from gridplan.coarse import (CoarseGeodesic, CoarsePlan, check_memory, coarse_distances, make_coarse, place_coarse,
+                             planning_factor)
 from gridplan.errors import GridplanError
 from gridplan.geodesic import distance_matrix
 from gridplan.maps import GridMap, default_map_path, load_map
@@ -167,19 +169,47 @@ class PlacedGuards:
 
 
 def prepare(map_or_path, params: PlanParams) -> tuple[GridMap, Workspace]:
-    """Load the map (unless given one) and build the workspace of the start point."""
+    """Load the map (unless given one) and build the workspace of the start point.
+
+    Refuses (``ParamError``) a map whose estimated memory exceeds ``params.memory_budget_gib``,
+    before any heavy work (``gridplan.coarse.check_memory``)."""
     grid = _resolve_map(map_or_path, params)
+    factor = planning_factor(grid.shape, grid.resolution_m, params.cell_m, params.max_cells)
+    check_memory(grid.shape, min(params.range_m / grid.resolution_m, float(np.hypot(*grid.shape))), factor,
+                 params.memory_budget_gib, str(grid.source))
     return grid, make_workspace(grid, depot_xy=params.start_xy, robot_radius_m=params.robot_radius_m)
 
 
-def place_guards(ws: Workspace, params: PlanParams, seed: int) -> PlacedGuards:
-    """Certified guards for one placement seed, and the path lengths between them."""
+def planning_grid(ws: Workspace, params: PlanParams) -> CoarsePlan | None:
+    """The coarser planning grid of ``params.cell_m`` / ``max_cells``, or None for the map's own."""
+    factor = planning_factor(ws.grid.shape, ws.grid.resolution_m, params.cell_m, params.max_cells)
+    return make_coarse(ws, factor) if factor > 1 else None
+
+
+def place_guards(ws: Workspace, params: PlanParams, seed: int, planning: CoarsePlan | None = None) -> PlacedGuards:
+    """Certified guards for one placement seed, and the path lengths between them.
+
+    With a ``planning`` grid (``planning_grid``): placed and routed there, certified and
+    repaired at the map's resolution (``gridplan.coarse``)."""
     t0 = time.perf_counter()
-    placement = place(ws, range_m=params.range_m, method=params.method, seed=seed,
-                      params=params.placement_params)
+    geo = None
+    if planning is None:
+        placement = place(ws, range_m=params.range_m, method=params.method, seed=seed,
+                          params=params.placement_params)
+    else:
+        placement, anchors, ok = place_coarse(planning, range_m=params.range_m, method=params.method,
+                                              seed=seed, params=params.placement_params)
     t1 = time.perf_counter()
     points_rc = np.vstack([np.asarray(ws.depot_rc)[None], placement.guards_rc])
-    geo = distance_matrix(ws.cspace, points_rc)
+    if planning is not None:
+        if ok.all():
+            anchors_all = np.vstack([np.asarray(planning.coarse.depot_rc)[None], anchors])
+            geo = coarse_distances(planning, points_rc, anchors_all)
+        else:
+            log.warning("%d repair guards see no planning cell in a straight line: distances at the "
+                        "map's resolution", int((~ok).sum()))
+    if geo is None:
+        geo = distance_matrix(ws.cspace, points_rc)
     lengths_m = geo.lengths_px * ws.grid.resolution_m
     unreachable = np.flatnonzero(~np.isfinite(lengths_m[0]))
     if len(unreachable):
@@ -206,6 +236,7 @@ def plan(map_or_path=None, params: PlanParams | None = None, *, progress: bool =
     params = params or PlanParams()
     start = time.perf_counter()
     grid, ws = prepare(map_or_path, params)
+    planning = planning_grid(ws, params)
     timings = {"map_s": time.perf_counter() - start, "placement_s": 0.0, "distances_s": 0.0, "routing_s": 0.0}
     routing_seeds = tuple(params.seed + j for j in range(params.routings))
 
@@ -213,7 +244,7 @@ def plan(map_or_path=None, params: PlanParams | None = None, *, progress: bool =
     runs: list[RunRecord] = []
     seeds = range(params.seed, params.seed + params.placements)
     for p_seed in tqdm(seeds, desc="placements", unit="placement", disable=not progress, leave=False):
-        placed = place_guards(ws, params, p_seed)
+        placed = place_guards(ws, params, p_seed, planning)
         t0 = time.perf_counter()
         result = route_guards(placed, params.robots, routing_seeds, params)
         timings["routing_s"] += time.perf_counter() - t0
@@ -240,9 +271,20 @@ def plan(map_or_path=None, params: PlanParams | None = None, *, progress: bool =
         "unobservable_cells": int(placement.n_unobservable),
         "reachable_cells": int(placement.n_targets),
         "method": "exact centre-to-centre segment test (gridplan.certify)",
+        "resolution_m": float(grid.resolution_m),
+    }
+    summary = _map_summary(grid, ws, placement.n_unobservable)
+    coarse_routes = isinstance(placed.geodesic, CoarseGeodesic)
+    summary["planning"] = {
+        "cell_m": float(planning.cell_m if planning is not None else grid.resolution_m),
+        "factor": int(planning.factor if planning is not None else 1),
+        "routes": ("lengths of collision-free polylines through the planning grid "
+                   f"({planning.cell_m:g} m cells, free only where all map cells are free)"
+                   if coarse_routes else "lengths of collision-free polylines at the map's resolution"),
+        "certificate": "exact, at the map's resolution, repaired there",
     }
     return Plan(
-        map_summary=_map_summary(grid, ws, placement.n_unobservable),
+        map_summary=summary,
         start_xy=(float(ws.depot_xy[0]), float(ws.depot_xy[1])),
         guards_rc=placement.guards_rc,
         guards_xy=placement.guards_xy,
