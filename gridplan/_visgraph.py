@@ -68,15 +68,20 @@ def _all_pairs_blocks(k: int):
         yield ia[upper], ib[upper]
 
 
-def build_graph(blocked, blocked_t, points2: np.ndarray, corners: Corners, radius_px: float):
+def build_graph(blocked, blocked_t, points2: np.ndarray, corners: Corners, radius_px: float,
+                point_radius_px: float = np.inf):
     """Node coordinates (doubled ints: points first, then corners) and the sparse symmetric
-    graph of free, taut segments between them, weighted by length in cells."""
+    graph of free, taut segments between them, weighted by length in cells. Point pairs are
+    joined within ``point_radius_px`` (default: every pair)."""
     n, k = points2.shape[0], corners.ij.shape[0]
     xy2 = np.concatenate([points2, 2 * corners.ij]).astype(np.int64)
     quad = corners.quadrant
     edges = []
-    # point - point: every pair
-    a, b = np.triu_indices(n, 1)
+    # point - point: every pair, or the pairs within point_radius_px
+    if np.isfinite(point_radius_px):
+        a, b = cKDTree(points2 / 2.0).query_pairs(point_radius_px, output_type="ndarray").T
+    else:
+        a, b = np.triu_indices(n, 1)
     edges.append(_free_pairs(blocked, blocked_t, xy2, a, b))
     # point - corner: taut at the corner, within radius_px (or among the nearest corners)
     tree = cKDTree(corners.ij) if k else None

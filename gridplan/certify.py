@@ -115,9 +115,15 @@ def exact_window(free: np.ndarray, guard_rc, range_px: float) -> np.ndarray:
     """Exact visibility window (2R+1, 2R+1) of one guard, cells outside the map False."""
     table = offset_table(range_px)
     R = table.radius_px
-    padded = np.pad(np.asarray(free, bool), R + 1, constant_values=False)
+    free = np.asarray(free, bool)
+    H, W = free.shape
+    gr, gc = int(guard_rc[0]), int(guard_rc[1])
+    # only the guard's square, padded with blocked cells past the map (not the whole map)
+    padded = np.zeros((2 * R + 3, 2 * R + 3), dtype=bool)
+    r0, r1, c0, c1 = max(gr - R - 1, 0), min(gr + R + 2, H), max(gc - R - 1, 0), min(gc + R + 2, W)
+    padded[r0 - gr + R + 1 : r1 - gr + R + 1, c0 - gc + R + 1 : c1 - gc + R + 1] = free[r0:r1, c0:c1]
     flat_offsets = _flat_offsets(table, padded.shape[1])
-    g_flat = (guard_rc[0] + R + 1) * padded.shape[1] + guard_rc[1] + R + 1
+    g_flat = (R + 1) * padded.shape[1] + R + 1
     in_range = np.flatnonzero(table.index.ravel() >= 0)
     window = np.zeros((2 * R + 1) ** 2, dtype=bool)
     window[in_range] = _check_offsets(padded.ravel(), g_flat, table, flat_offsets, in_range)
@@ -125,8 +131,22 @@ def exact_window(free: np.ndarray, guard_rc, range_px: float) -> np.ndarray:
 
 
 def _flat_offsets(table: OffsetTable, padded_width: int) -> np.ndarray:
-    """The crossed cells of every offset as flat offsets into a map of the given width."""
-    return table.cells[..., 0].astype(np.int64) * padded_width + table.cells[..., 1]
+    """The crossed cells of every offset as flat offsets into a map of the given width (int32:
+    half the memory of int64; |offset| <= (R + 1) * (width + 1) fits for any map we accept)."""
+    R = table.radius_px
+    if (R + 1) * (padded_width + 1) >= 2 ** 31:
+        return table.cells[..., 0].astype(np.int64) * padded_width + table.cells[..., 1]
+    key = (id(table), int(padded_width))
+    if key not in _FLAT_CACHE:
+        while len(_FLAT_CACHE) >= 2:
+            _FLAT_CACHE.pop(next(iter(_FLAT_CACHE)))
+        flat = table.cells[..., 0].astype(np.int32) * np.int32(padded_width)
+        flat += table.cells[..., 1]
+        _FLAT_CACHE[key] = (table, flat)  # the table is held so that its id stays unique
+    return _FLAT_CACHE[key][1]
+
+
+_FLAT_CACHE: dict = {}
 
 
 def _check_offsets(padded_flat, g_flat, table, flat_offsets, window_idx) -> np.ndarray:

@@ -51,6 +51,8 @@ log = logging.getLogger(__name__)
 
 EXACT_MAX_CORNERS = 3000
 DEFAULT_RADIUS_PX = 64.0
+SHORTCUT_ALL_MAX_POINTS = 400  # above (radius mode): points joined and pulled taut within SHORTCUT_MAX_PX
+SHORTCUT_MAX_PX = 512.0
 
 
 @dataclass(frozen=True)
@@ -131,7 +133,9 @@ def distance_matrix(cspace, points_rc, *, corner_radius_px: float | None = None
         corner_radius_px = np.inf if exact_ok else DEFAULT_RADIUS_PX
     exact = not np.isfinite(corner_radius_px)
     blocked, blocked_t = pad_blocked(free)
-    xy2, graph = build_graph(blocked, blocked_t, 2 * uniq + 1, corners, corner_radius_px)
+    many = not exact and len(uniq) > SHORTCUT_ALL_MAX_POINTS
+    xy2, graph = build_graph(blocked, blocked_t, 2 * uniq + 1, corners, corner_radius_px,
+                             SHORTCUT_MAX_PX if many else np.inf)
     dist, pred = csgraph.dijkstra(graph, directed=False, indices=np.arange(len(uniq)),
                                   return_predecessors=True)
     nodes_rc = xy2 / 2.0
@@ -140,6 +144,10 @@ def distance_matrix(cspace, points_rc, *, corner_radius_px: float | None = None
     if not exact:  # chains of short hops: pull them taut
         ua, ub = np.triu_indices(len(uniq), 1)
         reach = np.isfinite(dist_uu[ua, ub])
+        if many:
+            # many points: only pairs up to SHORTCUT_MAX_PX apart (the ones routes join); farther
+            # pairs keep their corner-chain lengths, still lengths of real paths (``path``)
+            reach &= dist_uu[ua, ub] <= SHORTCUT_MAX_PX
         ua, ub = ua[reach], ub[reach]
         short, chains = shortcut_paths(blocked, blocked_t, xy2, pred, ua, ub)
         dist_uu = dist_uu.copy()
