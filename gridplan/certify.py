@@ -21,6 +21,8 @@ from functools import lru_cache
 
 import numpy as np
 
+from gridplan._los import pad_blocked, segments_free_doubled
+
 log = logging.getLogger(__name__)
 
 
@@ -113,6 +115,8 @@ def exact_visible(free: np.ndarray, guard_rc, target_rc, range_px: float) -> boo
 
 def exact_window(free: np.ndarray, guard_rc, range_px: float) -> np.ndarray:
     """Exact visibility window (2R+1, 2R+1) of one guard, cells outside the map False."""
+    if int(np.floor(range_px)) >= MARCH_MIN_RADIUS_PX:
+        return _march_window(np.asarray(free, bool), guard_rc, range_px)
     table = offset_table(range_px)
     R = table.radius_px
     free = np.asarray(free, bool)
@@ -162,6 +166,50 @@ def _check_offsets(padded_flat, g_flat, table, flat_offsets, window_idx) -> np.n
     return out
 
 
+# From this window radius on, segments are checked by an exact integer march
+# (``gridplan._los``) instead of the offset table, whose memory grows as R^3 (~0.5 GB at 300).
+# For centre-to-centre segments "every point in a closed free cell" (the march) is the same
+# relation as "every cell whose interior the segment crosses is free": such a segment never runs
+# along a grid line, so each point on one is on a line it crosses between two crossed cells.
+MARCH_MIN_RADIUS_PX = 150
+
+
+@lru_cache(maxsize=8)
+def _in_range(range_px: float) -> np.ndarray:
+    R = int(np.floor(range_px))
+    d = np.arange(-R, R + 1)
+    mask = d[:, None] ** 2 + d[None, :] ** 2 <= range_px * range_px
+    mask.setflags(write=False)
+    return mask
+
+
+def _march_seen(skip, skip_t, guard_rc, targets_rc) -> np.ndarray:
+    """Exact visibility of free target cells from a free guard cell, by the segment march."""
+    targets_rc = np.asarray(targets_rc, dtype=np.int64).reshape(-1, 2)
+    a2 = np.repeat(2 * np.asarray(guard_rc, dtype=np.int64).reshape(1, 2) + 1, len(targets_rc), axis=0)
+    return segments_free_doubled(skip, skip_t, a2, 2 * targets_rc + 1)
+
+
+def _march_window(free: np.ndarray, guard_rc, range_px: float) -> np.ndarray:
+    R = int(np.floor(range_px))
+    H, W = free.shape
+    gr, gc = int(guard_rc[0]), int(guard_rc[1])
+    window = np.zeros((2 * R + 1, 2 * R + 1), dtype=bool)
+    if not free[gr, gc]:
+        return window
+    r0, r1, c0, c1 = max(gr - R - 1, 0), min(gr + R + 2, H), max(gc - R - 1, 0), min(gc + R + 2, W)
+    local = free[r0:r1, c0:c1]  # a segment within range never leaves the guard's square
+    skip, skip_t = pad_blocked(local)
+    cand = np.zeros_like(window)
+    rs, cs = slice(max(gr - R, 0), min(gr + R + 1, H)), slice(max(gc - R, 0), min(gc + R + 1, W))
+    cand[rs.start - gr + R : rs.stop - gr + R, cs.start - gc + R : cs.stop - gc + R] = free[rs, cs]
+    cand &= _in_range(range_px)
+    cells = np.argwhere(cand)
+    seen = _march_seen(skip, skip_t, (gr - r0, gc - c0), cells + (gr - R - r0, gc - R - c0))
+    window[tuple(cells[seen].T)] = True
+    return window
+
+
 @dataclass(frozen=True)
 class Certificate:
     """What the exact definition says the guards see of the targets."""
@@ -189,15 +237,18 @@ def certify(free, targets, guards_rc, range_px: float, *, claimed_windows=None) 
     free = np.asarray(free, bool)
     targets = np.asarray(targets, bool) & free
     guards = np.asarray(guards_rc, dtype=np.int64).reshape(-1, 2)
-    table = offset_table(range_px)
-    R = table.radius_px
+    R = int(np.floor(range_px))
     H, W = free.shape
-    padded = np.pad(free, R + 1, constant_values=False)
-    padded_flat = padded.ravel()
-    flat_offsets = _flat_offsets(table, padded.shape[1])
-    todo = targets.copy()
-    in_range_flat = np.flatnonzero(table.index.ravel() >= 0)
     size = 2 * R + 1
+    in_range_mask = _in_range(range_px)
+    if R >= MARCH_MIN_RADIUS_PX:  # segment march: no O(R^3) offset table
+        skip, skip_t = pad_blocked(free)
+    else:
+        table = offset_table(range_px)
+        padded = np.pad(free, R + 1, constant_values=False)
+        padded_flat = padded.ravel()
+        flat_offsets = _flat_offsets(table, padded.shape[1])
+    todo = targets.copy()
 
     def sweep(claims_of):
         for i, (gr, gc) in enumerate(guards):
@@ -210,15 +261,16 @@ def certify(free, targets, guards_rc, range_px: float, *, claimed_windows=None) 
             flat = np.flatnonzero(local.ravel())
             if len(flat) == 0:
                 continue
-            flat = flat[table.index.ravel()[flat] >= 0]
-            g_flat = (gr + R + 1) * padded.shape[1] + gc + R + 1
-            seen = _check_offsets(padded_flat, g_flat, table, flat_offsets, flat)
+            flat = flat[in_range_mask.ravel()[flat]]
+            if R >= MARCH_MIN_RADIUS_PX:
+                seen = _march_seen(skip, skip_t, (gr, gc), np.stack([r0 + flat // size, c0 + flat % size], 1))
+            else:
+                g_flat = (gr + R + 1) * padded.shape[1] + gc + R + 1
+                seen = _check_offsets(padded_flat, g_flat, table, flat_offsets, flat)
             hit = flat[seen]
             todo[r0 + hit // size, c0 + hit % size] = False
 
-    in_range = np.zeros(size * size, dtype=bool)
-    in_range[in_range_flat] = True
-    in_range = in_range.reshape(size, size)
+    in_range = in_range_mask
     if claimed_windows is not None:
         sweep(lambda i: claimed_windows[i])
     sweep(lambda i: in_range)

@@ -90,3 +90,19 @@ def test_cli_refusal_and_cell(tmp_path, capsys, office):
     assert main(["plan", str(path), "--range", "2", "--robots", "2", "--routings", "2", "--cell", "0.07",
                  "--out", str(out), "--quiet"]) == 2
     assert "integer multiple" in capsys.readouterr().err and not out.exists()
+
+
+def test_certificate_march_matches_offset_table(monkeypatch):
+    """Large ranges use the exact segment march; it must be the same relation as the table."""
+    C = importlib.import_module("gridplan.certify")
+    rng = np.random.default_rng(0)
+    for t in range(3):
+        free = rng.random((60, 70)) > (0.05 + 0.05 * t)
+        guards = np.argwhere(free)[rng.choice(int(free.sum()), 4, replace=False)]
+        results = []
+        for threshold in (10 ** 9, 1):
+            monkeypatch.setattr(C, "MARCH_MIN_RADIUS_PX", threshold)
+            cert = C.certify(free, free, guards, 17.5)
+            results.append((cert.n_seen, cert.unseen_rc.tolist(),
+                            [C.exact_window(free, g, 17.5).tolist() for g in guards]))
+        assert results[0] == results[1]
