@@ -3,6 +3,8 @@
 Per map, range and robot count: the number of guards (average and standard deviation over
 placement seeds) per method, the longest route (average and deviation over all placement x
 routing runs) per method, and ``RL %`` = BP's average longest route relative to RDS's.
+The longest route is the improved pipeline's (SOM + 2-opt + MinMax moves); ``RL paper %``
+is the same ratio for the paper's own pipeline (SOM + 2-opt).
 Written as ``report.md`` and ``report.csv``, with ``rl.png`` (RL % against range, one line
 per robot count, one panel per map).
 """
@@ -20,6 +22,7 @@ from gridplan.sweep import check_results_dir, read_results
 
 HEADER = ["map", "range_m", "m", "rds_guards_avg", "rds_guards_dev", "bp_guards_avg", "bp_guards_dev",
           "rds_longest_avg", "rds_longest_dev", "bp_longest_avg", "bp_longest_dev", "rl_percent",
+          "rds_paper_avg", "bp_paper_avg", "rl_paper_percent",
           "rds_place_s", "bp_place_s", "runs"]
 
 
@@ -36,12 +39,15 @@ def summarise(rows: list[dict]) -> list[dict]:
             guards = {r["placement_seed"]: r["guards"] for r in mine}
             place_s = {r["placement_seed"]: r["placement_s"] for r in mine}
             longest = np.array([r["longest_m"] for r in mine], dtype=float)
+            paper = np.array([r["longest_paper_m"] for r in mine], dtype=float)
+            out[f"{method}_paper_avg"] = float(paper.mean()) if len(paper) else float("nan")
             out[f"{method}_guards_avg"] = float(np.mean(list(guards.values()))) if guards else float("nan")
             out[f"{method}_guards_dev"] = float(np.std(list(guards.values()))) if guards else float("nan")
             out[f"{method}_longest_avg"] = float(longest.mean()) if len(longest) else float("nan")
             out[f"{method}_longest_dev"] = float(longest.std()) if len(longest) else float("nan")
             out[f"{method}_place_s"] = float(np.median(list(place_s.values()))) if place_s else float("nan")
         out["rl_percent"] = 100.0 * out["bp_longest_avg"] / out["rds_longest_avg"]
+        out["rl_paper_percent"] = 100.0 * out["bp_paper_avg"] / out["rds_paper_avg"]
         table.append(out)
     return table
 
@@ -55,14 +61,14 @@ def to_markdown(table: list[dict]) -> str:
     for map_name in sorted({r["map"] for r in table}):
         lines += [f"### {map_name}", "",
                   "| d (m) | n | RDS guards Avg | Dev | BP guards Avg | Dev | RDS longest Avg | Dev "
-                  "| BP longest Avg | Dev | RL % | RDS place s | BP place s |",
-                  "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+                  "| BP longest Avg | Dev | RL % | RL paper % | RDS place s | BP place s |",
+                  "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
         for r in (r for r in table if r["map"] == map_name):
             lines.append(
                 f"| {r['range_m']:g} | {r['m']} | {_fmt(r['rds_guards_avg'], 1)} | {_fmt(r['rds_guards_dev'])} "
                 f"| {_fmt(r['bp_guards_avg'], 1)} | {_fmt(r['bp_guards_dev'])} | {_fmt(r['rds_longest_avg'])} "
                 f"| {_fmt(r['rds_longest_dev'])} | {_fmt(r['bp_longest_avg'])} | {_fmt(r['bp_longest_dev'])} "
-                f"| {_fmt(r['rl_percent'], 1)} | {_fmt(r['rds_place_s'])} | {_fmt(r['bp_place_s'])} |")
+                f"| {_fmt(r['rl_percent'], 1)} | {_fmt(r['rl_paper_percent'], 1)} | {_fmt(r['rds_place_s'])} | {_fmt(r['bp_place_s'])} |")
         lines.append("")
     return "\n".join(lines)
 
