@@ -3,6 +3,13 @@ import re
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
+
+# Hypothesis profiles (issue 7): "ci" is the default, `pytest --hypothesis-profile=long` runs
+# many more examples. Tests that set their own max_examples keep it.
+settings.register_profile("ci", max_examples=100, deadline=None, print_blob=True)
+settings.register_profile("long", max_examples=2000, deadline=None, print_blob=True)
+settings.load_profile("ci")
 
 SHARED_MAPS = Path(__file__).parents[1].parent / "shared" / "maps"
 MAP_SUFFIXES = {".yaml", ".yml", ".map", ".png", ".pgm", ".bmp"}
