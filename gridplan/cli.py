@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import os
 import sys
 from pathlib import Path
 
@@ -229,10 +230,24 @@ def _cmd_report(args) -> int:
     return 0
 
 
+class _Terminated(BaseException):
+    """SIGTERM, raised in the main thread so that it unwinds like Ctrl-C (temp files removed)."""
+
+
+def _raise_terminated(signum, frame):
+    raise _Terminated()
+
+
 def main(argv=None) -> int:
     """Entry point of the ``gridplan`` script; returns the exit status."""
+    import signal
+    import threading
+    from concurrent.futures.process import BrokenProcessPool
+
     logging.basicConfig(level=logging.ERROR, format="gridplan: %(message)s")
     enable_compilation_cache()
+    in_main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _raise_terminated) if in_main_thread else None
     try:
         args = build_parser().parse_args(argv)
         commands = {"plan": _cmd_plan, "info": _cmd_info, "sweep": _cmd_sweep, "report": _cmd_report}
@@ -240,9 +255,30 @@ def main(argv=None) -> int:
     except GridplanError as exc:
         print(f"gridplan: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    except KeyboardInterrupt:
-        print("gridplan: interrupted; files already written are complete, nothing half-written", file=sys.stderr)
-        return 130
+    except (KeyboardInterrupt, _Terminated) as exc:
+        what = "interrupted" if isinstance(exc, KeyboardInterrupt) else "terminated"
+        print(f"gridplan: {what}; files already written are complete, nothing half-written"
+              f"{' (run the sweep again to resume)' if _command_of(argv) == 'sweep' else ''}", file=sys.stderr)
+        status = 130 if isinstance(exc, KeyboardInterrupt) else 143
+        if argv is None:  # the program itself: leave now; finalising the interpreter after a signal
+            # landed inside JAX can crash it (status 139, not 130/143). Every file is written already.
+            sys.stdout.flush()
+            sys.stderr.flush()
+            os._exit(status)
+        return status
+    except BrokenProcessPool:
+        print("gridplan: a worker process died (killed, or out of memory); finished tasks are kept, "
+              "run the sweep again to resume", file=sys.stderr)
+        return 1
+    finally:
+        if in_main_thread and previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _command_of(argv) -> str | None:
+    """The subcommand named on the command line (for messages), or None."""
+    words = sys.argv[1:] if argv is None else list(argv)
+    return next((w for w in words if w in ("plan", "info", "sweep", "report")), None)
 
 
 if __name__ == "__main__":
