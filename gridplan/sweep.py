@@ -215,6 +215,21 @@ def _task_safely(task: Task):
                                     "traceback": traceback.format_exc(), "task": dataclasses.asdict(task)}
 
 
+def _ignore_sigint():
+    """Worker initializer: Ctrl-C in a terminal reaches every process of the group; the main
+    process handles it and stops the workers, so that they print no traceback."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _stop_workers(pool: ProcessPoolExecutor) -> None:
+    """Terminate the workers: they hold no result that is not written (the main process
+    writes each finished task), and unfinished tasks run again when the sweep is resumed."""
+    for proc in list((getattr(pool, "_processes", None) or {}).values()):
+        proc.terminate()
+
+
 def rows_to_csv(rows: list[dict]) -> bytes:
     buf = io.StringIO()
     writer = csv.DictWriter(buf, fieldnames=COLUMNS, lineterminator="\n")
@@ -277,10 +292,16 @@ def run_sweep(spec: SweepSpec, results_dir, *, workers: int = 2, scheduler: str 
                 collect(*fut.result())
     elif todo:
         context = multiprocessing.get_context("spawn")  # JAX does not survive fork
-        with ProcessPoolExecutor(max_workers=max(1, workers), mp_context=context) as pool:
+        pool = ProcessPoolExecutor(max_workers=max(1, workers), mp_context=context, initializer=_ignore_sigint)
+        try:
             futures = [pool.submit(_task_safely, t) for t in todo]
             for fut in local_as_completed(futures):
                 collect(*fut.result())
+        except BaseException:  # Ctrl-C, SIGTERM, a dead worker: stop now, not after every task
+            _stop_workers(pool)
+            raise
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
     bar.close()
     return SweepOutcome(len(tasks), len(tasks) - len(todo), len(todo) - len(failed), tuple(failed))
 
