@@ -6,7 +6,8 @@ RSS (``ru_maxrss``). Cases:
 
 - ``office50``, ``office100``, ``office200``: generated offices of 50, 100, 200 m on a side at
   0.05 m/px (1000^2, 2000^2, 4000^2 cells), range 5 m, 8 robots, BP, 64 routing seeds; at the
-  map's resolution (``/full``) and at the automatic planning cell (``/auto``: 0.1 m at 200 m).
+  map's resolution (``/full``) and at a 0.1 m planning cell (``/cell0.1``, which is also the
+  automatic choice at 200 m: 16 M cells > ``max_cells``).
 - ``houseexpo-<name>``: the HouseExpo renders in ../shared/maps/houseexpo (0.01 m/px), range
   3 m, 4 robots, automatic planning cell.
 
@@ -47,7 +48,7 @@ def office(size_m: float):
 
 
 def case_names() -> list[str]:
-    names = [f"office{s}/{mode}" for s in (50, 100, 200) for mode in ("full", "auto")]
+    names = [f"office{s}/{mode}" for s in (50, 100, 200) for mode in ("full", "cell0.1")]
     names += [f"houseexpo-{p.stem[:8]}/auto" for p in sorted(HOUSEEXPO.glob("*.png"))]
     return names
 
@@ -73,6 +74,8 @@ def worker(name: str, routings: int) -> None:
         params = PlanParams(range_m=3.0, robots=4, method="bp", routings=routings)
     if mode == "full":
         params = params.replace(max_cells=None)
+    elif mode.startswith("cell"):
+        params = params.replace(cell_m=float(mode[len("cell"):]))
     _, ws = P.prepare(grid, params)
     planning = P.planning_grid(ws, params)
     _emit(stage="map", s=time.perf_counter() - t0, shape=list(grid.shape), free_cells=int(ws.n_reachable),
@@ -168,7 +171,7 @@ def main(argv=None) -> None:
     rows = keep + rows if previous else rows
     rows.sort(key=lambda r: case_names().index(r["case"]) if r["case"] in case_names() else 99)
     print(table(rows))
-    for mode in ("full", "auto"):
+    for mode in ("full", "cell0.1"):
         g = growth(rows, mode)
         if g:
             print(f"growth exponents vs free area ({mode}): " + ", ".join(f"{k} {v:.2f}" for k, v in g.items()))

@@ -226,11 +226,19 @@ _BASE_BYTES = 0.6 * GIB
 def estimate_memory_bytes(shape, range_px: float, factor: int = 1) -> float:
     """Rough peak memory of a plan on a map of ``shape`` cells at ``range_px`` (map cells),
     planning at ``factor``: per-cell arrays of the map and of the planning grid, and the exact
-    certificate's offset table (about pi R^2 offsets x 1.5 R crossed cells)."""
+    offset tables (about pi R^2 offsets x 1.5 R crossed cells) of the placement's range and,
+    below ``MARCH_MIN_RADIUS_PX``, of the certificate's."""
+    from gridplan.certify import MARCH_MIN_RADIUS_PX
+
+    def table(R):
+        return math.pi * R * R * (1.5 * R + 2) * _BYTES_PER_TABLE_ENTRY
+
     n = float(shape[0]) * float(shape[1])
     R = math.floor(range_px)
-    table = math.pi * R * R * (1.5 * R + 2) * _BYTES_PER_TABLE_ENTRY
-    return _BASE_BYTES + _BYTES_PER_FINE_CELL * n + _BYTES_PER_PLAN_CELL * n / (factor * factor) + table
+    tables = table(math.floor(range_px / factor))
+    if factor > 1 and R < MARCH_MIN_RADIUS_PX:
+        tables += table(R)
+    return _BASE_BYTES + _BYTES_PER_FINE_CELL * n + _BYTES_PER_PLAN_CELL * n / (factor * factor) + tables
 
 
 def check_memory(shape, range_px: float, factor: int, budget_gib: float | None, source: str = "map") -> float:
