@@ -33,13 +33,18 @@ def sweep_file(tmp_path_factory):
     return path
 
 
-def _default_sigint():
-    signal.signal(signal.SIGINT, signal.SIG_DFL)   # a shell may start us with SIGINT ignored
+# `gridplan ARGS` as the script runs it (main() with no argv), with Ctrl-C handled even where
+# a shell started the tests with SIGINT ignored (then Python would not install its handler)
+SCRIPT = ("import signal, sys\nsignal.signal(signal.SIGINT, signal.default_int_handler)\n"
+          "from gridplan.cli import main\nsys.argv = ['gridplan', *sys.argv[1:]]\n"
+          "print('ready', flush=True)\nsys.exit(main())\n")
 
 
-def _start(args, cwd=None):
-    return subprocess.Popen([sys.executable, "-m", "gridplan.cli", *args], cwd=cwd, text=True,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, preexec_fn=_default_sigint)
+def _start(args, env=None):
+    proc = subprocess.Popen([sys.executable, "-c", SCRIPT, *args], text=True, env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    assert proc.stdout.readline().strip() == "ready"      # imports done, main() running
+    return proc
 
 
 def _task_files(results):
@@ -133,15 +138,9 @@ def test_sweep_stopped_by_sigint_sigterm_and_a_killed_worker_resumes_and_complet
 def test_plan_stopped_mid_run_writes_nothing_partial(sweep_file, tmp_path, sig, status, word):
     """A plan stopped while it computes: the one-line message, its status, no file at all."""
     out = tmp_path / "out"
-    # the `gridplan` script, with a word on stdout once imports are done and main() runs
-    code = ("import sys\nfrom gridplan.cli import main\n"
-            f"sys.argv = ['gridplan', 'plan', {str(sweep_file.parent / 'office.yaml')!r}, '--range', '2', "
-            f"'--robots', '3', '--placements', '6', '--routings', '32', '--out', {str(out)!r}, '--quiet']\n"
-            "print('ready', flush=True)\nsys.exit(main())\n")
-    proc = subprocess.Popen([sys.executable, "-c", code], text=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            env=os.environ | {"GRIDPLAN_CACHE_DIR": "off"},   # compiles: it stays busy a while
-                            preexec_fn=_default_sigint)
-    assert proc.stdout.readline().strip() == "ready"
+    proc = _start(["plan", str(sweep_file.parent / "office.yaml"), "--range", "2", "--robots", "3",
+                   "--placements", "6", "--routings", "32", "--out", str(out), "--quiet"],
+                  env=os.environ | {"GRIDPLAN_CACHE_DIR": "off"})   # it compiles: busy for a while
     time.sleep(1.0)
     assert proc.poll() is None
     _stop(proc, sig, status, word)
