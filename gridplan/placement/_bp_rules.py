@@ -64,11 +64,7 @@ def small_region_rule(state: CoverState, region: Region, rng: np.random.Generato
     """
     cells = region.cells()
     q = cells[int(np.argmin(((cells - cells.mean(axis=0)) ** 2).sum(axis=1)))]
-    window_q = state.kernel.windows(q[None])[0]
-    ms, ws = state.clip(q)
-    sees_q = np.zeros_like(window_q)
-    sees_q[ws] = window_q[ws] & state.cspace[ms]
-    pool = state.cells_in_window(q, sees_q)
+    pool = state.cspace_cells_seeing(q)
     if len(pool) == 0:
         return False
     pool = pool[rng.permutation(len(pool))[: 20 * k]]

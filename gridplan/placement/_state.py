@@ -75,6 +75,15 @@ class CoverState:
         local = np.argwhere(window)
         return local + np.asarray(rc, dtype=np.int64) - self.radius_px
 
+    def cspace_cells_seeing(self, rc) -> np.ndarray:
+        """Configuration-space cells (int (n, 2)) that the kernel says see cell ``rc``
+        (visibility is symmetric, so these are the cells ``rc`` sees)."""
+        window = self.kernel.windows(np.asarray(rc, dtype=np.int64)[None])[0]
+        ms, ws = self.clip(rc)
+        sees = np.zeros_like(window)
+        sees[ws] = window[ws] & self.cspace[ms]
+        return self.cells_in_window(rc, sees)
+
     def add_guard(self, rc, window: np.ndarray, *, exact: bool = False) -> None:
         """Place a guard at ``rc`` that covers the cells of ``window`` (centred on ``rc``; a
         kernel window, completed here at its shadow edges, or an ``exact`` one)."""

@@ -50,11 +50,7 @@ def rds_step(state: CoverState, p, rng: np.random.Generator, k: int) -> bool:
     """
     p = np.asarray(p, dtype=np.int64)
     R = state.radius_px
-    window_p = state.kernel.windows(p[None])[0]
-    ms, ws = state.clip(p)
-    sees_p = np.zeros_like(window_p)
-    sees_p[ws] = window_p[ws] & state.cspace[ms]
-    cells = state.cells_in_window(p, sees_p)
+    cells = state.cspace_cells_seeing(p)
     if len(cells) == 0:
         state.drop(p)
         return False
