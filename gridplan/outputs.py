@@ -139,7 +139,10 @@ def nav2_waypoints(plan, robot: int) -> bytes:
     return yaml.safe_dump({"robot": robot + 1, "frame_id": "map", "poses": poses}, sort_keys=False).encode()
 
 
-def _figure_bytes(plan, fmt: str) -> bytes:
+def _figure_bytes(plan, formats) -> dict[str, bytes]:
+    """``plan.plot`` drawn once, saved in each of ``formats`` (``png``, ``svg``)."""
+    if not formats:
+        return {}
     import matplotlib
 
     matplotlib.use("Agg")
@@ -148,9 +151,12 @@ def _figure_bytes(plan, fmt: str) -> bytes:
     fig, ax = plt.subplots(figsize=(10, 10 * plan.map_summary["height_px"] / max(plan.map_summary["width_px"], 1) + 0.8))
     try:
         plan.plot(ax=ax)
-        buf = io.BytesIO()
-        fig.savefig(buf, format=fmt, dpi=150, bbox_inches="tight")
-        return buf.getvalue()
+        saved = {}
+        for fmt in formats:
+            buf = io.BytesIO()
+            fig.savefig(buf, format=fmt, dpi=150, bbox_inches="tight")
+            saved[fmt] = buf.getvalue()
+        return saved
     finally:
         plt.close(fig)
 
@@ -168,9 +174,8 @@ def render_files(plan, formats=FORMATS) -> dict[str, bytes]:
     if "nav2" in formats:
         for k in range(len(plan.robots)):
             files[f"waypoints_robot{k + 1}.yaml"] = nav2_waypoints(plan, k)
-    for fmt in ("png", "svg"):
-        if fmt in formats:
-            files[f"plan.{fmt}"] = _figure_bytes(plan, fmt)
+    pictures = _figure_bytes(plan, [fmt for fmt in ("png", "svg") if fmt in formats])
+    files.update({f"plan.{fmt}": data for fmt, data in pictures.items()})
     return files
 
 

@@ -5,6 +5,8 @@ import numpy as np
 
 ROUTE_COLOURS = ["#e6194b", "#3cb44b", "#4363d8", "#f58231", "#911eb4", "#42d4f4", "#f032e6",
                  "#9a6324", "#800000", "#469990", "#000075", "#808000"]
+REACHABLE_RGB = (0.55, 0.8, 1.0)    # tint of the reachable (and, in a plan, covered) area
+REACHABLE_ALPHA = 0.35
 
 
 def _axes(ax):
@@ -36,14 +38,13 @@ def _scale_bar(ax, grid) -> None:
 def plot_map(grid, *, reachable=None, start_xy=None, ax=None):
     """The map in world metres: blocked dark, free white, the reachable area tinted."""
     ax = _axes(ax)
-    image = np.where(grid.free, 1.0, 0.25)
+    grey = np.where(grid.free, 1.0, 0.25).astype(np.float32)
     if grid.unknown is not None:
-        image = np.where(grid.unknown, 0.6, image)
-    ax.imshow(image, cmap="gray", vmin=0, vmax=1, extent=_extent(grid), interpolation="nearest")
-    if reachable is not None:
-        tint = np.zeros(grid.shape + (4,))
-        tint[reachable] = (0.55, 0.8, 1.0, 0.35)
-        ax.imshow(tint, extent=_extent(grid), interpolation="nearest")
+        grey = np.where(grid.unknown, 0.6, grey).astype(np.float32)
+    image = np.repeat(grey[..., None], 3, axis=-1)
+    if reachable is not None:      # one RGB image, the tint blended in (one image to resample)
+        image[reachable] = (1 - REACHABLE_ALPHA) * image[reachable] + REACHABLE_ALPHA * np.float32(REACHABLE_RGB)
+    ax.imshow(image, extent=_extent(grid), interpolation="nearest")
     if start_xy is not None:
         ax.plot(*start_xy, marker="*", markersize=16, color="gold", markeredgecolor="black",
                 linestyle="none", label="start", zorder=6)
@@ -76,7 +77,7 @@ def plot_plan(plan, ax=None):
     ax.plot([], [], "o", color="white", markeredgecolor="black", label=f"{len(plan.guards_xy)} guards")
     ax.plot(*plan.start_xy, marker="*", markersize=16, color="gold", markeredgecolor="black",
             linestyle="none", label="start", zorder=6)
-    ax.plot([], [], "s", color=(0.55, 0.8, 1.0), alpha=0.6,
+    ax.plot([], [], "s", color=REACHABLE_RGB, alpha=0.6,
             label=f"covered ({plan.coverage_fraction:.0%} of observable, certified)")
     ax.set_title(f"{len(plan.robots)} robots, range {plan.params['range_m']:g} m, "
                  f"longest route {plan.longest_m:.1f} m (lower bound {plan.lower_bound_m:.1f} m)")
