@@ -135,3 +135,44 @@ def test_place_bad_seed(seed):
 def test_registry_names():
     """Both methods are registered by name."""
     assert set(METHODS) >= {"rds", "bp"}
+
+
+@pytest.mark.parametrize("method", BOTH)
+def test_prune_drops_only_redundant_guards_and_stays_certified(shared_maps, method):
+    """Pruning keeps a subset of the method's own guards (same seed, same method run), in
+    their order, and the result is still certified 1.0; off, the method runs as published."""
+    grid = load_map(shared_maps / "movingai/room-32-32-4.map", resolution_m=0.1)
+    ws = make_workspace(grid)
+    params = RDSParams if method == "rds" else BPParams
+    off = place(ws, range_m=1.0, method=method, seed=4, params=params(prune=False))
+    on = place(ws, range_m=1.0, method=method, seed=4, params=params(prune=True))
+    _check_certified(grid, on)
+    _check_certified(grid, off)
+    assert off.n_pruned_guards == 0 and "prune" not in off.phase_s
+    assert "prune" in on.phase_s and on.n_pruned_guards > 0
+    method_guards = [tuple(g) for g in off.guards_rc[: off.n_guards - off.n_repair_guards]]
+    kept = [tuple(g) for g in on.guards_rc[: on.n_guards - on.n_repair_guards]]
+    assert len(kept) + on.n_pruned_guards == len(method_guards)
+    positions = [method_guards.index(g) for g in kept]
+    assert positions == sorted(positions)
+
+
+def test_prune_two_guards_one_room():
+    """Two guards that each see the whole room: one is redundant."""
+    grid = _grid(np.ones((6, 6), bool))
+    ws = make_workspace(grid)
+    from gridplan.placement._state import CoverState
+    from gridplan.placement.prune import prune_redundant
+
+    state = CoverState(ws, 20.0)
+    for rc in [(0, 0), (5, 5)]:
+        state.add_guard(rc, state.kernel.windows([rc])[0])
+    assert prune_redundant(state, np.random.default_rng(0)) == 1
+    assert len(state.guards) == len(state.windows) == 1
+
+
+@pytest.mark.parametrize("make", [lambda: RDSParams(prune="yes"), lambda: BPParams(prune=1)])
+def test_prune_option_validated(make):
+    """prune is a boolean."""
+    with pytest.raises(ParamError, match="prune"):
+        make()

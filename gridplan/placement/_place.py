@@ -13,6 +13,7 @@ from gridplan.errors import ParamError
 from gridplan.maps import GridMap
 from gridplan.placement._registry import get_method
 from gridplan.placement._state import CoverState
+from gridplan.placement.prune import prune_redundant
 from gridplan.placement.repair import repair
 from gridplan.placement.result import Placement
 from gridplan.workspace import Workspace, make_workspace
@@ -28,7 +29,8 @@ def place(grid_or_workspace, *, range_m, method, seed, depot=None, robot_radius_
     ``method``: a registered name (``"rds"``, ``"bp"``); ``params``: that method's params
     dataclass (default: its defaults). ``seed``: integer; the same seed gives the same guards.
 
-    The method places guards with the fast (conservative) kernel; then the exact certificate
+    The method places guards with the fast (conservative) kernel; redundant ones are dropped
+    when ``params.prune`` (``prune.prune_redundant``); then the exact certificate
     (``gridplan.certify``) is computed and anything it finds unseen is repaired by exact RDS
     steps, so the result sees 100 % of the observable targets.
 
@@ -50,6 +52,11 @@ def place(grid_or_workspace, *, range_m, method, seed, depot=None, robot_radius_
     phase_s = {"setup": time.perf_counter() - start}
     rng = np.random.default_rng(seed)
     phase_s.update(impl.run(state, params, rng))
+    n_pruned = 0
+    if params.prune:
+        start = time.perf_counter()
+        n_pruned = prune_redundant(state, rng)
+        phase_s["prune"] = time.perf_counter() - start
 
     start = time.perf_counter()
     guards = np.array(state.guards, dtype=np.int64).reshape(-1, 2)
@@ -80,6 +87,7 @@ def place(grid_or_workspace, *, range_m, method, seed, depot=None, robot_radius_
         range_px=range_px,
         seed=seed,
         n_repair_guards=n_repair,
+        n_pruned_guards=n_pruned,
         phase_s=phase_s,
     )
 

@@ -101,6 +101,13 @@ class CoverState:
         self.guards.append(rc)
         self.windows.append(window)
 
+    def keep_guards(self, indices) -> None:
+        """Keep only the guards at ``indices`` (in that order) with their windows; the
+        uncovered set is left as it is (the caller keeps the union of the claims)."""
+        self.guards = [self.guards[i] for i in indices]
+        self.windows = [self.windows[i] for i in indices]
+        self._guard_index = {rc: i for i, rc in enumerate(self.guards)}
+
     def drop(self, rc) -> None:
         """Take one target cell out of the uncovered set without a guard (left to the repair)."""
         rc = (int(rc[0]), int(rc[1]))

@@ -35,6 +35,7 @@ from gridplan.placement._bp_rules import arc_rule, path_rule, small_region_rule
 from gridplan.placement._regions import components
 from gridplan.placement._registry import register
 from gridplan.placement._state import CoverState, border_of
+from gridplan.placement.prune import PruneOption
 from gridplan.placement.rds import cover_by_rds, random_cell, rds_step
 
 log = logging.getLogger(__name__)
@@ -43,11 +44,12 @@ DEFAULT_MAX_D_B_M = 2.0
 
 
 @dataclass(frozen=True)
-class BPParams:
+class BPParams(PruneOption):
     """d_b_m: cover-boundary offset in metres (None: min(range / 2, 2.0 m)).
     small_region_factor: a region is small below ``factor * pi * range^2`` (0.25: pi d^2 / 4).
     k: candidates of the small-region rule and of the RDS fallback and repair.
-    segment_samples: cells scored along the last path segment (external rule)."""
+    segment_samples: cells scored along the last path segment (external rule).
+    prune (keyword): see ``PruneOption``."""
 
     d_b_m: float | None = None
     small_region_factor: float = 0.25
@@ -55,6 +57,7 @@ class BPParams:
     segment_samples: int = 32
 
     def __post_init__(self):
+        super().__post_init__()
         if self.d_b_m is not None and (
             isinstance(self.d_b_m, bool) or not isinstance(self.d_b_m, Real)
             or not math.isfinite(self.d_b_m) or self.d_b_m <= 0

@@ -17,8 +17,9 @@ class Placement:
     unobservable_rc: int (u, 2) targets that no configuration-space cell sees (reported, not
     failures). n_unreachable: free cells outside the depot's component (never targets).
     method / params: the registry name and the params dataclass used; range_m / range_px.
-    phase_s: seconds per phase, in order (e.g. setup, rds, certify, repair).
+    phase_s: seconds per phase, in order (e.g. setup, rds, prune, certify, repair).
     n_repair_guards: guards added by the repair step (already counted in guards_rc).
+    n_pruned_guards: guards the method placed that pruning dropped (not in guards_rc).
     """
 
     guards_rc: np.ndarray
@@ -33,6 +34,7 @@ class Placement:
     range_px: float
     seed: int
     n_repair_guards: int = 0
+    n_pruned_guards: int = 0
     phase_s: dict = field(default_factory=dict)
 
     @property

@@ -1,0 +1,67 @@
+"""Redundant-guard pruning *(ours, beyond the paper)*: the standard set-cover post-pass.
+
+After a method has placed its guards, count for every target cell how many guard windows
+claim it; then visit the guards (smallest claimed area first, ties in a seeded order) and drop
+one when every target cell it claims is claimed by at least one other remaining guard
+(decrementing the counts). The windows are the conservative kernel windows completed exactly
+(subsets of the exact windows), so the union of the claims does not change: what the method
+covered stays covered, and the exact certificate and repair in ``place`` still run after.
+
+>>> import numpy as np
+>>> from gridplan.maps import GridMap
+>>> from gridplan.workspace import make_workspace
+>>> from gridplan.placement._state import CoverState
+>>> st = CoverState(make_workspace(GridMap.from_array(np.ones((4, 4), bool), resolution_m=1.0)), 9.0)
+>>> for rc in [(0, 0), (3, 3)]: st.add_guard(rc, st.kernel.windows([rc])[0])
+>>> prune_redundant(st, np.random.default_rng(0)), len(st.guards)
+(1, 1)
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from gridplan.errors import ParamError
+from gridplan.placement._state import CoverState
+
+
+@dataclass(frozen=True, kw_only=True)
+class PruneOption:
+    """prune: drop redundant guards after the method (``prune_redundant``); False gives the
+    method as published. A keyword-only field shared by every method's params."""
+
+    prune: bool = True
+
+    def __post_init__(self):
+        if not isinstance(self.prune, (bool, np.bool_)):
+            raise ParamError(f"{type(self).__name__}.prune must be true or false, got {self.prune!r}")
+
+
+def _claims(state: CoverState, i: int):
+    """(map slice, claimed target cells of guard ``i`` in that slice as a bool array)."""
+    ms, ws = state.clip(state.guards[i])
+    return ms, state.windows[i][ws] & state.targets[ms]
+
+
+def prune_redundant(state: CoverState, rng: np.random.Generator) -> int:
+    """Drop the guards of ``state`` whose claimed target cells all have another claimant;
+    returns how many were dropped (the others keep their order)."""
+    n = len(state.guards)
+    count = np.zeros(state.shape, dtype=np.int32)
+    areas = np.zeros(n, dtype=np.int64)
+    for i in range(n):
+        ms, claim = _claims(state, i)
+        count[ms] += claim
+        areas[i] = np.count_nonzero(claim)
+    order = rng.permutation(n)
+    order = order[np.argsort(areas[order], kind="stable")]
+    keep = np.ones(n, dtype=bool)
+    for i in order:
+        ms, claim = _claims(state, i)
+        local = count[ms]
+        if local[claim].min(initial=2) >= 2:
+            local[claim] -= 1
+            keep[i] = False
+    state.keep_guards(np.flatnonzero(keep))
+    return int(n - keep.sum())
