@@ -29,37 +29,38 @@ def _march(skip_pad: np.ndarray, y0, x0, y1, x1) -> np.ndarray:
     ok = np.ones(n, dtype=bool)
     if n == 0:
         return ok
-    dx = x1 - x0
-    dy = y1 - y0
-    k_first = x0 // 2
-    k_last = (x1 + 1) // 2 - 1
-    base = y0 * dx  # numerator of 2*y at x = x0, over dx
+    flat = skip_pad.ravel()
+    width = skip_pad.shape[1]
+    # float64 floor/ceil of integer ratios is exact: numerators stay far below 2**53, and a
+    # ratio that is not an integer is at least 1/den away from one
+    den = 2.0 * (x1 - x0)
+    dy = (y1 - y0).astype(np.float64)
+    x0f = x0.astype(np.float64)
+    x1f = x1.astype(np.float64)
+    base = y0 * den / 2.0  # numerator of 2*y at x = x0, over dx
+    k = (x0 // 2).astype(np.float64)
+    k_last = ((x1 + 1) // 2 - 1).astype(np.float64)
     active = np.arange(n)
-    k_now = k_first.copy()
     while active.size:
-        k = k_now[active]
-        xa = np.maximum(2 * k, x0[active])
-        xb = np.minimum(2 * k + 2, x1[active])
-        d_x, d_y, b = dx[active], dy[active], base[active]
-        na = b + (xa - x0[active]) * d_y
-        nb = b + (xb - x0[active]) * d_y
-        lo = np.minimum(na, nb)
-        hi = np.maximum(na, nb)
-        den = 2 * d_x
-        j_lo = lo // den
-        j_hi = -((-hi) // den) - 1
-        col = k + 1
+        xa = np.maximum(2.0 * k, x0f)
+        xb = np.minimum(2.0 * k + 2.0, x1f)
+        na = base + (xa - x0f) * dy
+        nb = base + (xb - x0f) * dy
+        j_lo = np.floor(np.minimum(na, nb) / den)
+        j_hi = np.ceil(np.maximum(na, nb) / den) - 1.0
         # j_lo..j_hi spans at most two rows; j_hi < j_lo: the segment lies on the grid line
         # y = j_lo, free if a cell on either side is free
         on_line = j_hi < j_lo
-        s_lo = skip_pad[j_lo + 1, col]
-        s_hi = skip_pad[np.where(on_line, j_lo - 1, j_hi) + 1, col]
+        cell_lo = ((j_lo + 1.0) * width + (k + 1.0)).astype(np.intp)
+        s_lo = flat[cell_lo]
+        s_hi = flat[np.where(on_line, cell_lo - width, cell_lo + (j_hi - j_lo).astype(np.intp) * width)]
         skip = np.maximum(s_lo, s_hi)  # each free cell's clear square covers the next skip
         bad = (skip == 0) | (~on_line & (np.minimum(s_lo, s_hi) == 0))
         ok[active[bad]] = False
-        k_next = k + skip
-        k_now[active] = k_next
-        active = active[~bad & (k_next <= k_last[active])]
+        k = k + skip
+        go = ~bad & (k <= k_last)
+        active = active[go]
+        k, k_last, x0f, x1f, dy, den, base = (v[go] for v in (k, k_last, x0f, x1f, dy, den, base))
     return ok
 
 
