@@ -21,6 +21,43 @@ def tangent(quadrant: np.ndarray, d2: np.ndarray) -> np.ndarray:
     return pinch | ((qy * d2[..., 0] > 0) != (qx * d2[..., 1] > 0))
 
 
+def _sign_code(v: np.ndarray) -> np.ndarray:
+    """Rows of sign pairs (row, col) as one code in 0..8; ``8 - code`` is the code of ``-v``."""
+    s = np.sign(v).astype(np.int8) + 1
+    return s[..., 0] * 3 + s[..., 1]
+
+
+# _TANGENT[quadrant code, direction code] = tangent(quadrant, direction)
+_SIGNS = np.array([(y, x) for y in (-1, 0, 1) for x in (-1, 0, 1)])
+_TANGENT = tangent(_SIGNS[:, None, :], _SIGNS[None, :, :])
+
+
+def _tangent_both(quad_code: np.ndarray, ij: np.ndarray, ia: np.ndarray, ib: np.ndarray):
+    """``tangent`` at both ends of the corner pairs (ia, ib), by table look-up."""
+    d = _sign_code(ij[ib] - ij[ia])
+    return _TANGENT[quad_code[ia], d] & _TANGENT[quad_code[ib], 8 - d]
+
+
+def _through_corner(is_corner: np.ndarray, ij: np.ndarray, ia: np.ndarray, ib: np.ndarray):
+    """Whether the slanted segment between corners ia and ib passes through a third corner.
+
+    Such an edge is redundant: its pieces are edges too (shorter, free if it is, and taut at
+    the middle corner, which a slanted line through it grazes), with the same total length.
+    """
+    p, d = ij[ia], ij[ib] - ij[ia]
+    steps = np.gcd(d[:, 0], d[:, 1])
+    steps[(d[:, 0] == 0) | (d[:, 1] == 0)] = 1  # along an edge the middle corner is not taut
+    hit = np.zeros(ia.size, dtype=bool)
+    todo = np.nonzero(steps > 1)[0]
+    t = 1
+    while todo.size:
+        mid = p[todo] + d[todo] * t // steps[todo, None]
+        hit[todo] = is_corner[mid[:, 0], mid[:, 1]]
+        t += 1
+        todo = todo[~hit[todo] & (steps[todo] > t)]
+    return hit
+
+
 def _free_pairs(blocked, blocked_t, xy2, a, b):
     """The pairs (a, b) of node indices whose segment is free, checked in chunks."""
     keep = []
@@ -105,9 +142,12 @@ def build_graph(blocked, blocked_t, points2: np.ndarray, corners: Corners, radiu
             blocks = [tree.query_pairs(radius_px, output_type="ndarray").T]
         else:
             blocks = _all_pairs_blocks(k)
+        quad_code = _sign_code(quad)
+        is_corner = np.zeros(corners.ij.max(axis=0) + 1, dtype=bool)
+        is_corner[corners.ij[:, 0], corners.ij[:, 1]] = True
         for ia, ib in blocks:
-            d2 = xy2[n + ib] - xy2[n + ia]
-            ok = tangent(quad[ia], d2) & tangent(quad[ib], -d2)
+            ia, ib = (v[_tangent_both(quad_code, corners.ij, ia, ib)] for v in (ia, ib))
+            ok = ~_through_corner(is_corner, corners.ij, ia, ib)
             edges.append(_free_pairs(blocked, blocked_t, xy2, n + ia[ok], n + ib[ok]))
     e = _drop_dead_ends(np.concatenate(edges), xy2, quad, n)
     length = 0.5 * np.hypot(*(xy2[e[:, 0]] - xy2[e[:, 1]]).T)
