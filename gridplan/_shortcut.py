@@ -1,4 +1,10 @@
-"""Taut paths out of a Dijkstra tree: greedy line-of-sight shortcuts over each path's nodes."""
+"""Taut paths out of Dijkstra trees: line-of-sight shortcuts along each tree, root first.
+
+Per source, only the nodes on its tree paths to the wanted targets are visited, each once,
+parents before children: a node keeps its parent's anchor (the last bend of the parent's taut
+path) when that anchor sees it, else it bends at its parent. The anchors form a tree again,
+whose polylines are never longer than the tree paths (triangle inequality).
+"""
 from __future__ import annotations
 
 import numpy as np
@@ -6,37 +12,71 @@ import numpy as np
 from gridplan._los import segments_free_doubled
 
 
-def shortcut_paths(skip, skip_t, xy2, pred, src, dst):
-    """For each pair k (tree ``src[k]``, node ``dst[k]``, reachable), walk from ``dst`` towards
-    ``src`` and keep a node only where the next one is out of free sight of the last kept node.
+def _mark_paths(flat_pred, n_nodes, src, dst):
+    """Flat ids ``s * n_nodes + v`` of the nodes on the tree paths src[k] -> dst[k] (roots
+    excluded), each once."""
+    marked = np.zeros(flat_pred.size, dtype=bool)
+    out = []
+    s, v = src.astype(np.int64), dst.astype(np.int64)
+    while s.size:
+        flat = np.unique(s * n_nodes + v)  # paths that meet go on as one
+        flat = flat[~marked[flat]]
+        marked[flat] = True
+        out.append(flat)
+        s = flat // n_nodes
+        v = flat_pred[flat].astype(np.int64)
+        s, v = s[v != s], v[v != s]
+    return np.concatenate(out) if out else np.zeros(0, np.int64)
 
-    Returns ``(lengths, chains)``: the shortened lengths (cells) and, per pair, the kept node
-    indices from ``src`` to ``dst``. Never longer than the tree path (triangle inequality).
+
+def _depths(parent_pos):
+    """Depth below the root of each marked node, by pointer doubling (``parent_pos``: index of
+    the parent among the marked nodes, -1 for a child of the root)."""
+    depth = np.ones(parent_pos.size, dtype=np.int64)
+    up = parent_pos.copy()
+    live = np.nonzero(up >= 0)[0]
+    while live.size:
+        depth[live] += depth[up[live]]
+        up[live] = up[up[live]]
+        live = live[up[live] >= 0]
+    return depth
+
+
+def taut_trees(skip, skip_t, xy2, pred, src, dst):
+    """Pull the tree paths ``src[k] -> dst[k]`` taut (tree ``src[k]`` = row of ``pred``).
+
+    Returns ``(anchors, lengths)``: ``anchors``, int32 like ``pred``, holds each visited
+    node's previous bend (``pred`` elsewhere), and ``lengths[k]`` the length (cells) of the
+    anchor polyline from ``src[k]`` to ``dst[k]``.
     """
-    m = src.size
-    kept_pair, kept_node = [np.arange(m)], [dst.copy()]
-    anchor, cand = dst.copy(), pred[src, dst].astype(np.int64)
-    active = np.arange(m)
-    while active.size:
-        done = cand[active] == src[active]
-        kept_pair.append(active[done])
-        kept_node.append(src[active[done]])
-        active = active[~done]
-        if not active.size:
-            break
-        nxt = pred[src[active], cand[active]].astype(np.int64)
-        ok = segments_free_doubled(skip, skip_t, xy2[anchor[active]], xy2[nxt])
-        stuck = active[~ok]
-        kept_pair.append(stuck)
-        kept_node.append(cand[stuck])
-        anchor[stuck] = cand[stuck]
-        cand[active] = nxt
-    pair = np.concatenate(kept_pair)
-    node = np.concatenate(kept_node)
-    order = np.lexsort((-np.arange(pair.size), pair))  # per pair: src first, dst last
-    pair, node = pair[order], node[order]
-    seg = xy2[node[1:]] - xy2[node[:-1]]
-    same = pair[1:] == pair[:-1]
-    lengths = np.bincount(pair[1:][same], weights=0.5 * np.hypot(*seg[same].T), minlength=m)
-    starts = np.searchsorted(pair, np.arange(m + 1))
-    return lengths, [node[starts[k]:starts[k + 1]] for k in range(m)]
+    n_nodes = pred.shape[1]
+    flat_pred = pred.reshape(-1)
+    flat = _mark_paths(flat_pred, n_nodes, src, dst)
+    pos = np.full(flat_pred.size, -1, dtype=np.int64)
+    pos[flat] = np.arange(flat.size)
+    root = flat // n_nodes
+    node = flat - root * n_nodes
+    parent = flat_pred[flat].astype(np.int64)
+    parent_pos = pos[root * n_nodes + parent]  # -1: the parent is the root
+    depth = _depths(parent_pos)
+    order = np.argsort(depth, kind="stable")
+    level_end = np.searchsorted(depth[order], np.arange(1, depth.max(initial=0) + 1), "right")
+    anchors = pred.astype(np.int32, copy=True)
+    flat_anchor = anchors.reshape(-1)
+    g = np.zeros(flat.size)  # taut length from the root
+    start = 0
+    for end in level_end:
+        idx = order[start:end]
+        start = end
+        v, u, pp = node[idx], parent[idx], parent_pos[idx]
+        inner = np.nonzero(pp >= 0)[0]  # children of the root keep it as their bend
+        a = u.copy()
+        a[inner] = flat_anchor[flat[pp[inner]]]
+        sees = np.zeros(idx.size, dtype=bool)
+        sees[inner] = segments_free_doubled(skip, skip_t, xy2[a[inner]], xy2[v[inner]])
+        bend = np.where(sees, a, u)
+        bend_pos = np.where(sees, pos[root[idx] * n_nodes + a], pp)
+        flat_anchor[flat[idx]] = bend
+        g[idx] = np.where(bend_pos >= 0, g[bend_pos], 0.0) + 0.5 * np.hypot(*(xy2[v] - xy2[bend]).T)
+    lengths = g[pos[src.astype(np.int64) * n_nodes + dst]]
+    return anchors, lengths

@@ -43,7 +43,7 @@ from scipy.sparse import csgraph
 from gridplan._corners import find_corners
 from gridplan._fallback import grid_path
 from gridplan._los import pad_blocked
-from gridplan._shortcut import shortcut_paths
+from gridplan._shortcut import taut_trees
 from gridplan._visgraph import build_graph
 from gridplan.errors import GridplanError, ParamError
 
@@ -70,9 +70,12 @@ class GeodesicResult:
     n_corners: int
     fallback: tuple[tuple[int, int], ...]
     _nodes_rc: np.ndarray = field(repr=False)
-    _pred: np.ndarray = field(repr=False)
+    _pred: np.ndarray = field(repr=False)  # per unique cell (tree root): tree parents
+    _anchors: np.ndarray = field(repr=False)  # per tree: previous bend of taut paths
+    _tree_uu: np.ndarray = field(repr=False)  # unique-cell pair -> tree whose path is used
+    _taut_uu: np.ndarray = field(repr=False)  # ... and whether its taut (anchor) path
     _source_of: np.ndarray = field(repr=False)
-    _extra: dict = field(repr=False)
+    _extra: dict = field(repr=False)  # (a < b) unique-cell pairs routed on the grid
 
     def path(self, i: int, j: int) -> np.ndarray:
         """Polyline (float (k, 2), (row, col), cell centre = r + 0.5) from point i to point j;
@@ -82,15 +85,17 @@ class GeodesicResult:
             raise ParamError(f"point index ({i}, {j}) out of range for {n} points")
         if not np.isfinite(self.lengths_px[i, j]):
             return np.zeros((0, 2))
-        src, dst = sorted((int(self._source_of[i]), int(self._source_of[j])))
-        if (src, dst) in self._extra:
-            poly = self._extra[(src, dst)]
-        else:
-            chain = [dst]
-            while chain[-1] != src:
-                chain.append(self._pred[src, chain[-1]])
-            poly = self._nodes_rc[chain[::-1]]
-        return poly.copy() if src == self._source_of[i] else poly[::-1].copy()
+        a, b = int(self._source_of[i]), int(self._source_of[j])
+        if (min(a, b), max(a, b)) in self._extra:
+            poly = self._extra[(min(a, b), max(a, b))]
+            return poly.copy() if a < b else poly[::-1].copy()
+        root = int(self._tree_uu[a, b])
+        up = (self._anchors if self._taut_uu[a, b] else self._pred)[root]
+        chain = [b if root == a else a]
+        while chain[-1] != root:
+            chain.append(int(up[chain[-1]]))
+        poly = self._nodes_rc[chain]  # from the far end to the root
+        return poly[::-1].copy() if root == a else poly.copy()
 
 
 def _check_inputs(cspace, points_rc):
@@ -138,36 +143,36 @@ def distance_matrix(cspace, points_rc, *, corner_radius_px: float | None = None
                              SHORTCUT_MAX_PX if many else np.inf)
     dist, pred = csgraph.dijkstra(graph, directed=False, indices=np.arange(len(uniq)),
                                   return_predecessors=True)
-    nodes_rc = xy2 / 2.0
-    dist_uu = dist[:, : len(uniq)]
-    extra = {}
-    if not exact:  # chains of short hops: pull them taut
-        ua, ub = np.triu_indices(len(uniq), 1)
-        reach = np.isfinite(dist_uu[ua, ub])
+    pred = pred.astype(np.int32)
+    rows, cols = np.indices((len(uniq), len(uniq)))
+    tree_uu = np.minimum(rows, cols)  # by default the smaller cell's tree
+    dist_uu = dist[tree_uu, rows + cols - tree_uu]
+    taut_uu = np.zeros(dist_uu.shape, dtype=bool)
+    anchors = pred
+    if not exact:  # chains of short hops: pull them taut, in both trees of each pair
+        # many points: only pairs up to SHORTCUT_MAX_PX apart (the ones routes join); farther
+        # pairs keep their corner-chain lengths, still lengths of real paths (``path``)
+        taut_uu = np.isfinite(dist_uu) & (rows != cols)
         if many:
-            # many points: only pairs up to SHORTCUT_MAX_PX apart (the ones routes join); farther
-            # pairs keep their corner-chain lengths, still lengths of real paths (``path``)
-            reach &= dist_uu[ua, ub] <= SHORTCUT_MAX_PX
-        ua, ub = ua[reach], ub[reach]
-        short, chains = shortcut_paths(blocked, blocked_t, xy2, pred, ua, ub)
-        dist_uu = dist_uu.copy()
-        dist_uu[ua, ub] = short
-        extra = {(int(a), int(b)): nodes_rc[c] for a, b, c in zip(ua, ub, chains)}
-    lengths = _tree_consistent(dist_uu, source_of)
+            taut_uu &= dist_uu <= SHORTCUT_MAX_PX
+        src, dst = np.nonzero(taut_uu)
+        anchors, short = taut_trees(blocked, blocked_t, xy2, pred, src, dst)
+        taut_len = np.full(dist_uu.shape, np.inf)
+        taut_len[src, dst] = short
+        own = (taut_len < taut_len.T) | ((taut_len == taut_len.T) & (rows < cols))
+        tree_uu = np.where(taut_uu, np.where(own, rows, cols), tree_uu)
+        dist_uu = np.where(taut_uu, np.minimum(taut_len, taut_len.T), dist_uu)
+    lengths = _by_point(dist_uu, source_of)
+    extra = {}
     fallback = _repair_disconnected(free, pts, lengths, source_of, extra) if not exact else ()
-    return GeodesicResult(lengths, pts, exact, int(corners.ij.shape[0]), fallback, nodes_rc,
-                          pred.astype(np.int32), source_of, extra)
+    return GeodesicResult(lengths, pts, exact, int(corners.ij.shape[0]), fallback, xy2 / 2.0,
+                          pred, anchors, tree_uu, taut_uu, source_of, extra)
 
 
-def _tree_consistent(dist_uu, source_of):
-    """Lengths read from the tree of the smaller unique cell, so that ``path`` matches them."""
-    n = source_of.size
-    a, b = np.triu_indices(n, 1)
-    ua, ub = np.minimum(source_of[a], source_of[b]), np.maximum(source_of[a], source_of[b])
-    val = np.where(ua == ub, 0.0, dist_uu[ua, ub])
-    out = np.zeros((n, n))
-    out[a, b] = val
-    out[b, a] = val
+def _by_point(dist_uu, source_of):
+    """Point-pair lengths from unique-cell ones (0 between repeats of one cell)."""
+    out = dist_uu[source_of[:, None], source_of[None, :]]
+    out[source_of[:, None] == source_of[None, :]] = 0.0
     return out
 
 
