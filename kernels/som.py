@@ -55,16 +55,22 @@ MODES = ("euclidean", "graph")
 
 @dataclasses.dataclass(frozen=True)
 class SOMParams:
-    """The SOM's hyperparameters; defaults are the paper's (Somhom et al.) values.
+    """The SOM's hyperparameters; defaults are the paper's (Somhom et al.) values but ``gain0``.
 
-    ``gain0=None`` means Somhom's ``12.41 n + 0.06`` (``n`` guards). ``stop_distance=None``
-    means ``stop_fraction`` times the largest depot-to-point distance; otherwise it is in the
-    units of the distances. ``init_radius_fraction`` sizes the starting loops the same way.
+    ``gain0``: the initial gain ``G0``; ``None`` means Somhom's ``12.41 n + 0.06`` (``n``
+    guards). The default ``10`` is the other value of ALGORITHMS.md section 7 ("also common"):
+    with ``alpha = 0.1`` Somhom's rule keeps the whole neighbourhood moving rigidly for ~50
+    epochs and needs ~85 epochs to converge on 240-300 guards, ``10`` needs about a third of
+    them, at equal quality (measured: improved best-of-64 on eil51/berlin52 +0.94 % above best
+    known against +1.26 % with Somhom's rule; the same longest route on the office_a map).
+    ``stop_distance=None`` means ``stop_fraction`` times the largest depot-to-point distance;
+    otherwise it is in the units of the distances. ``init_radius_fraction`` sizes the starting
+    loops the same way.
     """
 
     mu: float = 0.6
     alpha: float = 0.1
-    gain0: float | None = None
+    gain0: float | None = 10.0
     neighbourhood_fraction: float = 0.2
     weight_power: float = 4.0
     neurons_per_guard: float = 2.0
@@ -312,11 +318,13 @@ def som_winners(key: jax.Array, prob: SOMProblem, *, m: int, params: SOMParams, 
         weight = (length / jnp.maximum(jnp.mean(length), 1e-30)) ** params.weight_power
         toward = space.toward(prob, neurons, x)
         score = jnp.where(inhibited, jnp.inf, weight[:, None] * toward[2])
-        # argmin by two plain min-reductions (XLA's CPU argmin is ~5x slower); ties go to the
-        # ring first in this epoch's random order, then to the lower slot.
-        tied = score == jnp.min(score)
-        code = jnp.min(jnp.where(tied, ring_rank[:, None] * M_pad + slots, m * M_pad))
-        r, j = ring_order[code // M_pad], code % M_pad
+        # argmin by plain min-reductions (XLA's CPU argmin is ~5x slower): one pass over all
+        # neurons gives each ring's minimum; ties go to the ring first in this epoch's random
+        # order, then to the lower slot (searched in the winning ring's row only).
+        ring_best = jnp.min(score, axis=1)
+        best = jnp.min(ring_best)
+        r = ring_order[jnp.min(jnp.where(ring_best == best, ring_rank, m))]
+        j = jnp.min(jnp.where(score[r] == best, slots, M_pad))
         # the neighbourhood: ring distance delta <= reach on ring r, as a mask (no scatter)
         diff = jnp.abs(slots - j)
         delta = jnp.minimum(diff, M - diff)

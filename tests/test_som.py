@@ -1,4 +1,6 @@
 """The JAX SOM kernel: equal to the NumPy reference, vmap == single runs, no recompilation."""
+import dataclasses
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -19,15 +21,17 @@ def _instance(n=9, seed=1):
     return xy.astype(np.float32).astype(float), d.astype(np.float32).astype(float)
 
 
+@pytest.mark.parametrize("gain0", [SHORT.gain0, None], ids=["default_gain", "somhom_gain"])
 @pytest.mark.parametrize("mode", ["euclidean", "graph"])
-def test_som_matches_numpy_reference(mode):
-    """Same key -> same winners and epoch count as the loop-by-loop float64 reference.
+def test_som_matches_numpy_reference(mode, gain0):
+    """Same key -> same winners and epoch count as the loop-by-loop float64 reference, with the
+    default initial gain and with Somhom's ``12.41 n + 0.06``.
 
     Both get the same float32-representable inputs (with raw float64 inputs, near-ties that
     the input rounding breaks differently do occur in graph mode)."""
     xy, d = _instance()
     dist = None if mode == "euclidean" else d
-    params = SHORT
+    params = dataclasses.replace(SHORT, gain0=gain0)
     for seed in range(3):
         ref_winner, ref_epochs = som_reference(jax.random.key(seed), xy, dist, 0, 2, params, mode)
         out = som_one(jax.random.key(seed), make_problem(xy, dist, depot=0), m=2,
@@ -112,3 +116,9 @@ def test_guard_counts_of_one_bucket_share_one_compilation():
     assert som_batch._cache_size() == compiled
     for seed_routes in routes:
         assert sorted(g for r in seed_routes for g in r) == list(range(1, 28))
+
+
+def test_initial_gain_default_and_somhom_rule():
+    """``gain0`` defaults to 10; ``gain0=None`` keeps Somhom's ``12.41 n + 0.06``."""
+    assert SOMParams().initial_gain(100) == 10.0
+    assert SOMParams(gain0=None).initial_gain(100) == pytest.approx(1241.06)
