@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from gridplan.kernels.som import EdgeNeurons, SOMParams, _Graph, make_problem, som_winners
-from gridplan.routing.som_batch import bucket_size, som_batch, som_routes
+from gridplan.routing.som_batch import bucket_size, som_batch, som_batch_parallel, som_routes
 from som_reference import som_reference
 
 SHORT = SOMParams(max_epochs=12)   # few epochs: float32 and float64 runs have no near-ties yet
@@ -51,6 +51,17 @@ def test_som_vmap_equals_single_seed(mode):
         one = som_one(jax.random.key(s), prob, m=2, params=SHORT, mode=mode)
         np.testing.assert_array_equal(batch.winner[s], one.winner)
         assert batch.epochs[s] == one.epochs
+
+
+def test_parallel_slices_equal_one_batch():
+    """Seeds split over threads (5 seeds, 2 slices of 3, the last padded) give the batch's results."""
+    xy, d = _instance()
+    prob = make_problem(xy, d, depot=0)
+    keys = jax.vmap(jax.random.key)(jnp.arange(5, dtype=jnp.uint32))
+    batch = som_batch(keys, prob, m=2, params=SHORT, mode="graph")
+    split = som_batch_parallel(keys, prob, m=2, params=SHORT, mode="graph", workers=2)
+    for field in ("winner", "epochs", "converged"):
+        np.testing.assert_array_equal(getattr(split, field), getattr(batch, field))
 
 
 def test_som_second_call_does_not_recompile():

@@ -3,7 +3,8 @@
 ``jax.jit`` is applied once here (the kernel knows nothing of it); a second call with new seeds
 and the same shapes reuses the compiled code. Problems are padded to a few bucket sizes
 (:func:`bucket_size`), so that guard counts of one bucket share one compilation; the padded
-guards and neurons are masked in the kernel and never appear in a route.
+guards and neurons are masked in the kernel and never appear in a route. Many seeds are split
+into one slice per CPU core, run at once from threads (:func:`som_batch_parallel`).
 
 Example::
 
@@ -14,6 +15,9 @@ Example::
     (2, 2)
 """
 from __future__ import annotations
+
+import os
+from concurrent.futures import ThreadPoolExecutor
 
 import jax
 import jax.numpy as jnp
@@ -40,6 +44,29 @@ som_batch = jax.jit(_batch, static_argnames=("m", "params", "mode"))
 """``som_batch(keys, prob, m=, params=, mode=)``: :func:`som_winners` vmapped over keys, jitted."""
 
 
+def _workers() -> int:
+    return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count())
+
+
+def som_batch_parallel(keys, prob, *, m: int, params: SOMParams, mode: str, workers: int | None = None):
+    """:func:`som_batch` on ``workers`` equal slices of ``keys`` run at once (one thread each).
+
+    XLA-CPU runs one batched SOM on one core; the seeds are independent, so slices on all
+    cores give the same winners. The last slice is filled up with copies of the last key
+    (results dropped), so every slice has one shape: one compilation per seed count.
+    """
+    S = keys.shape[0]
+    workers = min(workers or _workers(), S)
+    if workers == 1:
+        return som_batch(keys, prob, m=m, params=params, mode=mode)
+    size = -(-S // workers)
+    keys = jnp.concatenate([keys, jnp.repeat(keys[-1:], size * workers - S, axis=0)])
+    run = lambda k: som_batch(k, prob, m=m, params=params, mode=mode)
+    with ThreadPoolExecutor(workers) as pool:
+        outs = list(pool.map(run, [keys[w * size:(w + 1) * size] for w in range(workers)]))
+    return jax.tree.map(lambda *z: jnp.concatenate(z)[:S], *outs)
+
+
 def som_routes(xy, dist, *, depot: int, m: int, seeds, params: SOMParams = SOMParams(),
                mode: str | None = None, pad: bool = True) -> list[list[list[int]]]:
     """SOM routes for each seed: ``[seed][robot] -> point indices`` (depot excluded).
@@ -52,7 +79,7 @@ def som_routes(xy, dist, *, depot: int, m: int, seeds, params: SOMParams = SOMPa
     prob = make_problem(xy, dist, depot=depot, stop_distance=params.stop_distance,
                         stop_fraction=params.stop_fraction, pad_to=bucket_size(n) if pad else None)
     keys = jax.vmap(jax.random.key)(jnp.asarray(seeds, jnp.uint32))
-    out = som_batch(keys, prob, m=m, params=params, mode=mode)
+    out = som_batch_parallel(keys, prob, m=m, params=params, mode=mode)
     winner = np.asarray(out.winner)[:, :n]
     guards = np.asarray(prob.guards)[:n]
     M_pad = params.neurons_per_ring(len(prob.guards), m)
