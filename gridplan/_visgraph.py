@@ -21,41 +21,22 @@ def tangent(quadrant: np.ndarray, d2: np.ndarray) -> np.ndarray:
     return pinch | ((qy * d2[..., 0] > 0) != (qx * d2[..., 1] > 0))
 
 
-def _sign_code(v: np.ndarray) -> np.ndarray:
-    """Rows of sign pairs (row, col) as one code in 0..8; ``8 - code`` is the code of ``-v``."""
-    s = np.sign(v).astype(np.int8) + 1
-    return s[..., 0] * 3 + s[..., 1]
+def _sign_code(dy: np.ndarray, dx: np.ndarray) -> np.ndarray:
+    """Signs of (dy, dx) as one code in 0..8; ``8 - code`` is the code of ``(-dy, -dx)``."""
+    return 3 * np.sign(dy) + np.sign(dx) + 4
 
 
-# _TANGENT[quadrant code, direction code] = tangent(quadrant, direction)
+# _TANGENT[9 * quadrant code + direction code] = tangent(quadrant, direction)
 _SIGNS = np.array([(y, x) for y in (-1, 0, 1) for x in (-1, 0, 1)])
-_TANGENT = tangent(_SIGNS[:, None, :], _SIGNS[None, :, :])
+_TANGENT = tangent(_SIGNS[:, None, :], _SIGNS[None, :, :]).ravel()
 
 
-def _tangent_both(quad_code: np.ndarray, ij: np.ndarray, ia: np.ndarray, ib: np.ndarray):
+def _tangent_both(corners: Corners, ia: np.ndarray, ib: np.ndarray) -> np.ndarray:
     """``tangent`` at both ends of the corner pairs (ia, ib), by table look-up."""
-    d = _sign_code(ij[ib] - ij[ia])
-    return _TANGENT[quad_code[ia], d] & _TANGENT[quad_code[ib], 8 - d]
-
-
-def _through_corner(is_corner: np.ndarray, ij: np.ndarray, ia: np.ndarray, ib: np.ndarray):
-    """Whether the slanted segment between corners ia and ib passes through a third corner.
-
-    Such an edge is redundant: its pieces are edges too (shorter, free if it is, and taut at
-    the middle corner, which a slanted line through it grazes), with the same total length.
-    """
-    p, d = ij[ia], ij[ib] - ij[ia]
-    steps = np.gcd(d[:, 0], d[:, 1])
-    steps[(d[:, 0] == 0) | (d[:, 1] == 0)] = 1  # along an edge the middle corner is not taut
-    hit = np.zeros(ia.size, dtype=bool)
-    todo = np.nonzero(steps > 1)[0]
-    t = 1
-    while todo.size:
-        mid = p[todo] + d[todo] * t // steps[todo, None]
-        hit[todo] = is_corner[mid[:, 0], mid[:, 1]]
-        t += 1
-        todo = todo[~hit[todo] & (steps[todo] > t)]
-    return hit
+    y, x = (np.ascontiguousarray(corners.ij[:, c], dtype=np.int32) for c in (0, 1))
+    quad9 = 9 * _sign_code(*corners.quadrant.astype(np.int32).T)
+    d = _sign_code(y[ib] - y[ia], x[ib] - x[ia])
+    return _TANGENT[quad9[ia] + d] & _TANGENT[quad9[ib] + 8 - d]
 
 
 def _free_pairs(blocked, blocked_t, xy2, a, b):
@@ -107,9 +88,10 @@ def _all_pairs_blocks(k: int):
 
 def build_graph(blocked, blocked_t, points2: np.ndarray, corners: Corners, radius_px: float,
                 point_radius_px: float = np.inf):
-    """Node coordinates (doubled ints: points first, then corners) and the sparse symmetric
-    graph of free, taut segments between them, weighted by length in cells. Point pairs are
-    joined within ``point_radius_px`` (default: every pair)."""
+    """Node coordinates (doubled ints: points first, then the corners that have edges) and the
+    symmetric sparse graph (both directions of each edge) of free, taut segments between them,
+    weighted by length in cells. Point pairs are joined within ``point_radius_px`` (default:
+    every pair)."""
     n, k = points2.shape[0], corners.ij.shape[0]
     xy2 = np.concatenate([points2, 2 * corners.ij]).astype(np.int64)
     quad = corners.quadrant
@@ -142,14 +124,18 @@ def build_graph(blocked, blocked_t, points2: np.ndarray, corners: Corners, radiu
             blocks = [tree.query_pairs(radius_px, output_type="ndarray").T]
         else:
             blocks = _all_pairs_blocks(k)
-        quad_code = _sign_code(quad)
-        is_corner = np.zeros(corners.ij.max(axis=0) + 1, dtype=bool)
-        is_corner[corners.ij[:, 0], corners.ij[:, 1]] = True
         for ia, ib in blocks:
-            ia, ib = (v[_tangent_both(quad_code, corners.ij, ia, ib)] for v in (ia, ib))
-            ok = ~_through_corner(is_corner, corners.ij, ia, ib)
+            ok = _tangent_both(corners, ia, ib)
             edges.append(_free_pairs(blocked, blocked_t, xy2, n + ia[ok], n + ib[ok]))
     e = _drop_dead_ends(np.concatenate(edges), xy2, quad, n)
+    used = np.zeros(n + k, dtype=bool)  # corners without edges leave the graph
+    used[:n] = True
+    used[e.ravel()] = True
+    index = np.cumsum(used) - 1
+    xy2, e = xy2[used], index[e]
     length = 0.5 * np.hypot(*(xy2[e[:, 0]] - xy2[e[:, 1]]).T)
-    graph = sparse.coo_matrix((length, (e[:, 0], e[:, 1])), shape=(n + k, n + k)).tocsr()
+    m = xy2.shape[0]
+    graph = sparse.coo_matrix((np.concatenate([length, length]),
+                               (np.concatenate(e.T), np.concatenate(e.T[::-1]))),
+                              shape=(m, m)).tocsr()
     return xy2, graph

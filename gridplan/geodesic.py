@@ -141,7 +141,7 @@ def distance_matrix(cspace, points_rc, *, corner_radius_px: float | None = None
     many = not exact and len(uniq) > SHORTCUT_ALL_MAX_POINTS
     xy2, graph = build_graph(blocked, blocked_t, 2 * uniq + 1, corners, corner_radius_px,
                              SHORTCUT_MAX_PX if many else np.inf)
-    dist, pred = csgraph.dijkstra(graph, directed=False, indices=np.arange(len(uniq)),
+    dist, pred = csgraph.dijkstra(graph, directed=True, indices=np.arange(len(uniq)),
                                   return_predecessors=True)
     pred = pred.astype(np.int32)
     rows, cols = np.indices((len(uniq), len(uniq)))
