@@ -8,22 +8,22 @@ ALGORITHMS.md section 2 (touching a corner does not count), read for segments th
 corners too.
 
 The march steps along the major axis by unit columns (or rows); in each column the segment
-meets at most two cells, found by exact integer floor/ceil. Far from walls it jumps ahead by the
-cells' Chebyshev clearance, and pairs drop out at their first blocked cell, so the cost is the
-number of near-wall columns walked up to the first wall, not the full length.
+meets at most two cells, found by exact floor/ceil. Where the cells ahead are clear it jumps
+over them (a forward cone of free cells, see ``_cone_skip``), and pairs drop out at their first
+blocked cell, so the cost is the number of near-wall columns walked up to the first wall, not
+the full length.
 """
 from __future__ import annotations
 
 import numpy as np
-from scipy import ndimage
 
 
 def _march(skip_pad: np.ndarray, y0, x0, y1, x1) -> np.ndarray:
     """Free flags for x-major segments (|dx| >= |dy|, dx > 0) on a padded skip grid.
 
     ``skip_pad`` holds, per cell, 0 if blocked, else how many columns the march may advance
-    from it unchecked (Chebyshev clearance - 1, at least 1): every cell the segment can meet
-    in those columns lies inside the cell's clear square.
+    from it unchecked (``_cone_skip``): every cell the segment can meet in those columns lies
+    inside the cell's clear cone.
     """
     n = y0.shape[0]
     ok = np.ones(n, dtype=bool)
@@ -54,7 +54,7 @@ def _march(skip_pad: np.ndarray, y0, x0, y1, x1) -> np.ndarray:
         cell_lo = ((j_lo + 1.0) * width + (k + 1.0)).astype(np.intp)
         s_lo = flat[cell_lo]
         s_hi = flat[np.where(on_line, cell_lo - width, cell_lo + (j_hi - j_lo).astype(np.intp) * width)]
-        skip = np.maximum(s_lo, s_hi)  # each free cell's clear square covers the next skip
+        skip = np.maximum(s_lo, s_hi)  # each free cell's clear cone covers the next skip
         bad = (skip == 0) | (~on_line & (np.minimum(s_lo, s_hi) == 0))
         ok[active[bad]] = False
         k = k + skip
@@ -87,14 +87,34 @@ def segments_free_doubled(skip_pad: np.ndarray, skip_pad_t: np.ndarray,
     return ok
 
 
+def _cone_skip(grid: np.ndarray) -> np.ndarray:
+    """Per cell of ``grid`` (bool, True free): 0 if blocked, else how many columns from its own
+    a march may advance unchecked, at least 1.
+
+    ``depth[r, c]``: the number of columns ``c + t`` (t = 0, 1, ...) whose rows
+    ``r - 1 - t .. r + 1 + t`` are all free, a cone that holds every cell that an x-major
+    segment through cell (r, c) or its row neighbour meets t columns on.
+    """
+    by_col = np.ascontiguousarray(grid.T)  # column c is row c here
+    clear3 = by_col.copy()
+    clear3[:, 1:-1] &= by_col[:, :-2] & by_col[:, 2:]
+    clear3[:, [0, -1]] = False
+    depth = np.zeros(by_col.shape, dtype=np.int32)
+    ahead = np.zeros(by_col.shape[1], dtype=np.int32)
+    for c in range(by_col.shape[0] - 1, -1, -1):
+        low = ahead.copy()
+        low[1:-1] = np.minimum(np.minimum(ahead[:-2], ahead[1:-1]), ahead[2:])
+        ahead = np.where(clear3[c], low + 1, 0).astype(np.int32)
+        depth[c] = ahead
+    return np.where(grid, np.maximum(depth.T, 1), 0).astype(np.int32)
+
+
 def pad_blocked(free: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The march's skip grid (see ``_march``) with a one-cell blocked border, and its
-    contiguous transpose."""
+    """The march's skip grid (see ``_march``) with a one-cell blocked border, and the same for
+    the transposed map (contiguous), which serves row-major segments."""
     padded = np.zeros((free.shape[0] + 2, free.shape[1] + 2), dtype=bool)
     padded[1:-1, 1:-1] = free
-    clear = ndimage.distance_transform_cdt(padded, metric="chessboard")
-    skip = np.where(padded, np.maximum(clear - 1, 1), 0).astype(np.int32)
-    return skip, np.ascontiguousarray(skip.T)
+    return _cone_skip(padded), _cone_skip(np.ascontiguousarray(padded.T))
 
 
 def segments_free(free: np.ndarray, p_rc: np.ndarray, q_rc: np.ndarray) -> np.ndarray:

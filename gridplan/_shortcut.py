@@ -42,6 +42,14 @@ def _depths(parent_pos):
     return depth
 
 
+def _sight(skip, skip_t, xy2, a, b):
+    """Free flags for segments between nodes a and b, each distinct segment checked once
+    (trees of different roots often share their paths)."""
+    key, back = np.unique(a * xy2.shape[0] + b, return_inverse=True)
+    a, b = np.divmod(key, xy2.shape[0])
+    return segments_free_doubled(skip, skip_t, xy2[a], xy2[b])[back.ravel()]
+
+
 def taut_trees(skip, skip_t, xy2, pred, src, dst):
     """Pull the tree paths ``src[k] -> dst[k]`` taut (tree ``src[k]`` = row of ``pred``).
 
@@ -73,7 +81,7 @@ def taut_trees(skip, skip_t, xy2, pred, src, dst):
         a = u.copy()
         a[inner] = flat_anchor[flat[pp[inner]]]
         sees = np.zeros(idx.size, dtype=bool)
-        sees[inner] = segments_free_doubled(skip, skip_t, xy2[a[inner]], xy2[v[inner]])
+        sees[inner] = _sight(skip, skip_t, xy2, a[inner], v[inner])
         bend = np.where(sees, a, u)
         bend_pos = np.where(sees, pos[root[idx] * n_nodes + a], pp)
         flat_anchor[flat[idx]] = bend
