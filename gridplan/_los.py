@@ -9,21 +9,22 @@ corners too.
 
 The march steps along the major axis by unit columns (or rows); in each column the segment
 meets at most two cells, found by exact floor/ceil. Where the cells ahead are clear it jumps
-over them (a forward cone of free cells, see ``_cone_skip``), and pairs drop out at their first
-blocked cell, so the cost is the number of near-wall columns walked up to the first wall, not
-the full length.
+over them (Chebyshev clearance, or a forward cone of free cells), and pairs drop out at their
+first blocked cell, so the cost is the number of near-wall columns walked up to the first wall,
+not the full length.
 """
 from __future__ import annotations
 
 import numpy as np
+from scipy import ndimage
 
 
 def _march(skip_pad: np.ndarray, y0, x0, y1, x1) -> np.ndarray:
     """Free flags for x-major segments (|dx| >= |dy|, dx > 0) on a padded skip grid.
 
     ``skip_pad`` holds, per cell, 0 if blocked, else how many columns the march may advance
-    from it unchecked (``_cone_skip``): every cell the segment can meet in those columns lies
-    inside the cell's clear cone.
+    from it unchecked (Chebyshev clearance - 1, or ``_cone_skip``; at least 1): every cell the
+    segment can meet in those columns is free.
     """
     n = y0.shape[0]
     ok = np.ones(n, dtype=bool)
@@ -54,7 +55,7 @@ def _march(skip_pad: np.ndarray, y0, x0, y1, x1) -> np.ndarray:
         cell_lo = ((j_lo + 1.0) * width + (k + 1.0)).astype(np.intp)
         s_lo = flat[cell_lo]
         s_hi = flat[np.where(on_line, cell_lo - width, cell_lo + (j_hi - j_lo).astype(np.intp) * width)]
-        skip = np.maximum(s_lo, s_hi)  # each free cell's clear cone covers the next skip
+        skip = np.maximum(s_lo, s_hi)  # each free cell's clear area covers the next skip
         bad = (skip == 0) | (~on_line & (np.minimum(s_lo, s_hi) == 0))
         ok[active[bad]] = False
         k = k + skip
@@ -109,11 +110,25 @@ def _cone_skip(grid: np.ndarray) -> np.ndarray:
     return np.where(grid, np.maximum(depth.T, 1), 0).astype(np.int32)
 
 
-def pad_blocked(free: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The march's skip grid (see ``_march``) with a one-cell blocked border, and the same for
-    the transposed map (contiguous), which serves row-major segments."""
+def _padded(free: np.ndarray) -> np.ndarray:
     padded = np.zeros((free.shape[0] + 2, free.shape[1] + 2), dtype=bool)
     padded[1:-1, 1:-1] = free
+    return padded
+
+
+def pad_blocked(free: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The march's skip grid (see ``_march``) with a one-cell blocked border, and its
+    contiguous transpose; skips from the Chebyshev clearance (cheap for small windows)."""
+    padded = _padded(free)
+    clear = ndimage.distance_transform_cdt(padded, metric="chessboard")
+    skip = np.where(padded, np.maximum(clear - 1, 1), 0).astype(np.int32)
+    return skip, np.ascontiguousarray(skip.T)
+
+
+def pad_blocked_cone(free: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Like :func:`pad_blocked`, with longer skips (``_cone_skip``, never shorter), for one big
+    batch of segments: a Python loop over the columns builds them."""
+    padded = _padded(free)
     return _cone_skip(padded), _cone_skip(np.ascontiguousarray(padded.T))
 
 

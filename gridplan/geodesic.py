@@ -42,7 +42,7 @@ from scipy.sparse import csgraph
 
 from gridplan._corners import find_corners
 from gridplan._fallback import grid_path
-from gridplan._los import pad_blocked
+from gridplan._los import pad_blocked_cone
 from gridplan._shortcut import taut_trees
 from gridplan._visgraph import build_graph
 from gridplan.errors import GridplanError, ParamError
@@ -137,7 +137,7 @@ def distance_matrix(cspace, points_rc, *, corner_radius_px: float | None = None
         exact_ok = corners.ij.shape[0] <= EXACT_MAX_CORNERS
         corner_radius_px = np.inf if exact_ok else DEFAULT_RADIUS_PX
     exact = not np.isfinite(corner_radius_px)
-    blocked, blocked_t = pad_blocked(free)
+    blocked, blocked_t = pad_blocked_cone(free)
     many = not exact and len(uniq) > SHORTCUT_ALL_MAX_POINTS
     xy2, graph = build_graph(blocked, blocked_t, 2 * uniq + 1, corners, corner_radius_px,
                              SHORTCUT_MAX_PX if many else np.inf)

@@ -9,7 +9,8 @@ from hypothesis import given, settings, strategies as st
 from scipy.sparse import csgraph, csr_matrix
 
 from gridplan.errors import GridplanError
-from gridplan._los import segments_free
+from gridplan._los import (pad_blocked, pad_blocked_cone, segments_free,
+                           segments_free_doubled)
 from gridplan.geodesic import distance_matrix
 
 
@@ -181,6 +182,23 @@ def test_segments_free_matches_exact_reference(case):
     want = [ref_segment_free(free, a, b) and _endpoint_free(free, a) and _endpoint_free(free, b)
             for a, b in zip(p, q)]
     assert got.tolist() == want
+
+
+@settings(max_examples=40, deadline=None)
+@given(maps)
+def test_cone_skips_give_the_same_flags(case):
+    """The longer forward-cone skips change no flag of the march (small maps, and a sparse
+    40x60 one where the skips are long)."""
+    free, seed = case
+    rng = np.random.default_rng(seed)
+    if seed % 2:
+        free = rng.random((40, 60)) > rng.uniform(0.01, 0.1)
+    h, w = free.shape
+    a2 = rng.integers(0, [2 * h + 1, 2 * w + 1], size=(200, 2))
+    b2 = rng.integers(0, [2 * h + 1, 2 * w + 1], size=(200, 2))
+    cheb = segments_free_doubled(*pad_blocked(free), a2, b2)
+    cone = segments_free_doubled(*pad_blocked_cone(free), a2, b2)
+    assert cone.tolist() == cheb.tolist()
 
 
 def _endpoint_free(free, p):
