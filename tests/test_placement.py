@@ -118,7 +118,8 @@ def test_place_params_of_wrong_type():
         place(_grid(np.ones((5, 5), bool)), range_m=3.0, method="rds", seed=0, params=BPParams())
 
 
-@pytest.mark.parametrize("make", [lambda: RDSParams(k=0), lambda: BPParams(d_b_m=-1.0), lambda: BPParams(k=2.5)])
+@pytest.mark.parametrize("make", [lambda: RDSParams(k=0), lambda: BPParams(d_b_m=-1.0), lambda: BPParams(k=2.5),
+                                  lambda: BPParams(crumb_cells=-1)])
 def test_params_validated(make):
     """Params dataclasses refuse bad values."""
     with pytest.raises(ParamError):
@@ -176,3 +177,14 @@ def test_prune_option_validated(make):
     """prune is a boolean."""
     with pytest.raises(ParamError, match="prune"):
         make()
+
+
+def test_bp_crumbs_left_to_rds_steps_stay_certified(shared_maps):
+    """BP with every region by the paper's rules (crumb_cells=0) and with crumbs left to RDS
+    steps: both certified; the crumb guards are counted in their own phase."""
+    grid = load_map(shared_maps / "ros/lse_arena.yaml")
+    ws = make_workspace(grid)
+    for crumb_cells in (0, 64):
+        p = place(ws, range_m=1.0, method="bp", seed=2, params=BPParams(crumb_cells=crumb_cells))
+        _check_certified(grid, p)
+        assert "crumbs" in p.phase_s

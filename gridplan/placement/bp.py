@@ -7,6 +7,9 @@
    (area below ``small_region_factor * pi * range^2``) get one guard seeing them close to
    their two nearest guards; large ones the 2d-circle/arc rule.
 4. External regions: large ones as in 3; small ones the shortest-path rule.
+5. Crumbs *(ours)*: parts of fewer than ``crumb_cells`` cells (raster effects: the thin
+   shadows of scan specks) are left to RDS steps after 4 (ALGORITHMS.md section 5, step 5),
+   which pick the guard by its gain over all of them instead of one crumb at a time.
 Then ``place`` certifies exactly and repairs. Whenever a rule has no proposal or makes no
 progress on a region, one RDS step on a border cell of the region does (it always covers at
 least that cell).
@@ -49,12 +52,15 @@ class BPParams(PruneOption):
     small_region_factor: a region is small below ``factor * pi * range^2`` (0.25: pi d^2 / 4).
     k: candidates of the small-region rule and of the RDS fallback and repair.
     segment_samples: cells scored along the last path segment (external rule).
+    crumb_cells: regions (8-connected parts) smaller than this are left to RDS steps at the
+    end (0: every region by the paper's rules).
     prune (keyword): see ``PruneOption``."""
 
     d_b_m: float | None = None
     small_region_factor: float = 0.25
     k: int = 50
     segment_samples: int = 32
+    crumb_cells: int = 8
 
     def __post_init__(self):
         super().__post_init__()
@@ -67,6 +73,8 @@ class BPParams(PruneOption):
             0 <= self.small_region_factor < math.inf
         ):
             raise ParamError(f"BPParams.small_region_factor must be a finite number >= 0, got {self.small_region_factor!r}")
+        if isinstance(self.crumb_cells, bool) or not isinstance(self.crumb_cells, (int, np.integer)) or self.crumb_cells < 0:
+            raise ParamError(f"BPParams.crumb_cells must be an integer >= 0, got {self.crumb_cells!r}")
         for name in ("k", "segment_samples"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
@@ -123,6 +131,8 @@ def _cover_regions(state: CoverState, phase_mask: np.ndarray, rng, params: BPPar
             stack.extend(parts)
             continue
         before = region.area
+        if before < params.crumb_cells:
+            continue
         if before >= small_area:
             placed = arc_rule(state, region, rng)
         elif external:
@@ -158,10 +168,14 @@ class BP:
         phase_s["internal"] = time.perf_counter() - start
         start = time.perf_counter()
         _cover_regions(state, state.targets & ~internal, rng, params, external=True)
-        cover_by_rds(state, rng, params.k)  # nothing should be left; a safety net
+        n_external = len(state.guards) - n_boundary - n_internal
         phase_s["external"] = time.perf_counter() - start
-        log.info("bp: d_b %.1f px; %d boundary, %d internal, %d external guards, %d dropped", d_b_px,
-                 n_boundary, n_internal, len(state.guards) - n_boundary - n_internal, len(state.deferred))
+        start = time.perf_counter()
+        cover_by_rds(state, rng, params.k)  # the crumbs (with crumb_cells = 0 a safety net only)
+        phase_s["crumbs"] = time.perf_counter() - start
+        log.info("bp: d_b %.1f px; %d boundary, %d internal, %d external, %d crumb guards, %d dropped", d_b_px,
+                 n_boundary, n_internal, n_external, len(state.guards) - n_boundary - n_internal - n_external,
+                 len(state.deferred))
         return phase_s
 
 
