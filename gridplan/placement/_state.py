@@ -75,10 +75,12 @@ class CoverState:
         local = np.argwhere(window)
         return local + np.asarray(rc, dtype=np.int64) - self.radius_px
 
-    def cspace_cells_seeing(self, rc) -> np.ndarray:
+    def cspace_cells_seeing(self, rc, window=None) -> np.ndarray:
         """Configuration-space cells (int (n, 2)) that the kernel says see cell ``rc``
-        (visibility is symmetric, so these are the cells ``rc`` sees)."""
-        window = self.kernel.windows(np.asarray(rc, dtype=np.int64)[None])[0]
+        (visibility is symmetric, so these are the cells ``rc`` sees); ``window``: the kernel
+        window of ``rc`` when known already."""
+        if window is None:
+            window = self.kernel.windows(np.asarray(rc, dtype=np.int64)[None])[0]
         ms, ws = self.clip(rc)
         sees = np.zeros_like(window)
         sees[ws] = window[ws] & self.cspace[ms]
