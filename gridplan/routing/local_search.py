@@ -26,50 +26,60 @@ from gridplan.routing.params import LocalSearchParams
 
 def route_length(route, dist: np.ndarray, depot: int) -> float:
     """Length of the closed tour depot -> route -> depot."""
-    tour = np.concatenate([[depot], np.asarray(route, dtype=np.int64), [depot]])
+    tour = _tour(route, depot)
     return float(dist[tour[:-1], tour[1:]].sum())
 
 
-def _neighbours(route, depot):
-    tour = np.concatenate([[depot], np.asarray(route, dtype=np.int64), [depot]])
-    return tour[:-2], tour[1:-1], tour[2:]          # prev, guard, next for each position
+def _tour(route, depot) -> np.ndarray:
+    return np.concatenate([[depot], np.asarray(route, dtype=np.int64), [depot]])
 
 
-def _best_relocate(routes, lengths, r, dist, depot):
-    """(new longer of the two, guard position, target route, insert position) or None."""
-    prev, g, nxt = _neighbours(routes[r], depot)
+def _first_best(worse, column_route):
+    """(value, row, route, column within that route) of the minimum of ``worse``; ties go to
+    the first route, then to the first (row, column) in row-major order -- the order of a
+    loop over routes with one ``argmin`` each and a strict ``<`` between routes."""
+    value = worse.min()
+    s = int(column_route[(worse == value).any(axis=0)].min())
+    cols = np.flatnonzero(column_route == s)
+    p, q = np.unravel_index(worse[:, cols].argmin(), (worse.shape[0], cols.size))
+    return value, p, s, q
+
+
+def _best_relocate(routes, lengths, r, dist, depot, tour_r, rows, cols):
+    """(new longer of the two, guard position, target route, insert position) or None.
+
+    All target routes at once, their edges side by side as columns; ``rows``/``cols``:
+    ``dist[tour_r]`` and ``dist[:, tour_r]`` for route ``r``'s tour ``tour_r``."""
+    others = [s for s in range(len(routes)) if s != r]
+    if not others:
+        return None
+    tours = [_tour(routes[s], depot) for s in others]
+    u = np.concatenate([t[:-1] for t in tours])
+    v = np.concatenate([t[1:] for t in tours])
+    column_route = np.repeat(others, [len(t) - 1 for t in tours])
+    prev, g, nxt = tour_r[:-2], tour_r[1:-1], tour_r[2:]
     saving = dist[prev, g] + dist[g, nxt] - dist[prev, nxt]
-    best = None
-    for s, route in enumerate(routes):
-        if s == r:
-            continue
-        tour = np.concatenate([[depot], np.asarray(route, dtype=np.int64), [depot]])
-        u, v = tour[:-1], tour[1:]
-        cost = dist[u[None, :], g[:, None]] + dist[g[:, None], v[None, :]] - dist[u, v][None, :]
-        worse = np.maximum((lengths[r] - saving)[:, None], lengths[s] + cost)
-        p, e = np.unravel_index(worse.argmin(), worse.shape)
-        if best is None or worse[p, e] < best[0]:
-            best = (worse[p, e], p, s, e)
-    return best
+    cost = cols[u, 1:-1].T + rows[1:-1][:, v] - dist[u, v][None, :]
+    worse = np.maximum((lengths[r] - saving)[:, None], lengths[column_route] + cost)
+    return _first_best(worse, column_route)
 
 
-def _best_exchange(routes, lengths, r, dist, depot):
+def _best_exchange(routes, lengths, r, dist, depot, tour_r, rows, cols):
     """(new longer of the two, position in r, other route, position there) or None."""
-    prev, g, nxt = _neighbours(routes[r], depot)
+    others = [s for s in range(len(routes)) if s != r and routes[s]]
+    if not others:
+        return None
+    tours = [_tour(routes[s], depot) for s in others]
+    qp = np.concatenate([t[:-2] for t in tours])
+    h = np.concatenate([t[1:-1] for t in tours])
+    qn = np.concatenate([t[2:] for t in tours])
+    column_route = np.repeat(others, [len(t) - 2 for t in tours])
+    prev, g, nxt = tour_r[:-2], tour_r[1:-1], tour_r[2:]
     out_r = dist[prev, g] + dist[g, nxt]
-    best = None
-    for s, route in enumerate(routes):
-        if s == r or not route:
-            continue
-        qp, h, qn = _neighbours(route, depot)
-        out_s = dist[qp, h] + dist[h, qn]
-        new_r = lengths[r] - out_r[:, None] + dist[prev[:, None], h[None]] + dist[h[None], nxt[:, None]]
-        new_s = lengths[s] - out_s[None] + dist[qp[None], g[:, None]] + dist[g[:, None], qn[None]]
-        worse = np.maximum(new_r, new_s)
-        p, q = np.unravel_index(worse.argmin(), worse.shape)
-        if best is None or worse[p, q] < best[0]:
-            best = (worse[p, q], p, s, q)
-    return best
+    out_s = dist[qp, h] + dist[h, qn]
+    new_r = lengths[r] - out_r[:, None] + rows[:-2][:, h] + cols[h, 2:].T
+    new_s = lengths[column_route] - out_s[None] + cols[qp, 1:-1].T + rows[1:-1][:, qn]
+    return _first_best(np.maximum(new_r, new_s), column_route)
 
 
 def minmax_local_search(routes, dist: np.ndarray, depot: int,
@@ -84,11 +94,13 @@ def minmax_local_search(routes, dist: np.ndarray, depot: int,
         r = int(lengths.argmax())
         if not routes[r]:
             break
+        tour = _tour(routes[r], depot)
+        rows, cols = dist[tour], dist[:, tour]
         moves = []
         if params.relocate:
-            moves.append(("relocate", _best_relocate(routes, lengths, r, dist, depot)))
+            moves.append(("relocate", _best_relocate(routes, lengths, r, dist, depot, tour, rows, cols)))
         if params.exchange:
-            moves.append(("exchange", _best_exchange(routes, lengths, r, dist, depot)))
+            moves.append(("exchange", _best_exchange(routes, lengths, r, dist, depot, tour, rows, cols)))
         moves = [(m[0], kind, m) for kind, m in moves if m is not None]
         if not moves:
             break
