@@ -12,20 +12,21 @@ import numpy as np
 from gridplan._los import segments_free_doubled
 
 
-def _mark_paths(flat_pred, n_nodes, src, dst):
-    """Flat ids ``s * n_nodes + v`` of the nodes on the tree paths src[k] -> dst[k] (roots
-    excluded), each once."""
+def mark_paths(flat_pred, n_nodes, roots, rows, dst):
+    """Flat ids ``r * n_nodes + v`` of the nodes v on the paths from ``roots[r]`` to ``dst[k]``
+    in tree ``r = rows[k]`` (``flat_pred``: the trees' predecessors, flattened), roots
+    excluded, each once."""
     marked = np.zeros(flat_pred.size, dtype=bool)
     out = []
-    s, v = src.astype(np.int64), dst.astype(np.int64)
-    while s.size:
-        flat = np.unique(s * n_nodes + v)  # paths that meet go on as one
+    r, v = rows.astype(np.int64), dst.astype(np.int64)
+    while r.size:
+        r, v = r[v != roots[r]], v[v != roots[r]]
+        flat = np.unique(r * n_nodes + v)  # paths that meet go on as one
         flat = flat[~marked[flat]]
         marked[flat] = True
         out.append(flat)
-        s = flat // n_nodes
+        r = flat // n_nodes
         v = flat_pred[flat].astype(np.int64)
-        s, v = s[v != s], v[v != s]
     return np.concatenate(out) if out else np.zeros(0, np.int64)
 
 
@@ -59,7 +60,7 @@ def taut_trees(skip, skip_t, xy2, pred, src, dst):
     """
     n_nodes = pred.shape[1]
     flat_pred = pred.reshape(-1)
-    flat = _mark_paths(flat_pred, n_nodes, src, dst)
+    flat = mark_paths(flat_pred, n_nodes, np.arange(pred.shape[0]), src, dst)
     pos = np.full(flat_pred.size, -1, dtype=np.int64)
     pos[flat] = np.arange(flat.size)
     root = flat // n_nodes

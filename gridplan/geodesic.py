@@ -43,7 +43,7 @@ from scipy.sparse import csgraph
 from gridplan._corners import find_corners
 from gridplan._fallback import grid_path
 from gridplan._los import pad_blocked_cone
-from gridplan._shortcut import taut_trees
+from gridplan._shortcut import mark_paths, taut_trees
 from gridplan._visgraph import build_graph
 from gridplan.errors import GridplanError, ParamError
 
@@ -53,6 +53,8 @@ EXACT_MAX_CORNERS = 3000
 DEFAULT_RADIUS_PX = 64.0
 SHORTCUT_ALL_MAX_POINTS = 400  # above (radius mode): points joined and pulled taut within SHORTCUT_MAX_PX
 SHORTCUT_MAX_PX = 512.0
+CORE_SOURCES = 32  # radius mode: full Dijkstra trees from this many spread points, and
+CORE_LOCAL_PX = 256.0  # trees limited to this length from every point, span the core graph
 
 
 @dataclass(frozen=True)
@@ -141,6 +143,8 @@ def distance_matrix(cspace, points_rc, *, corner_radius_px: float | None = None
     many = not exact and len(uniq) > SHORTCUT_ALL_MAX_POINTS
     xy2, graph = build_graph(blocked, blocked_t, 2 * uniq + 1, corners, corner_radius_px,
                              SHORTCUT_MAX_PX if many else np.inf)
+    if not exact:
+        xy2, graph = _core_graph(xy2, graph, len(uniq))
     dist, pred = csgraph.dijkstra(graph, directed=True, indices=np.arange(len(uniq)),
                                   return_predecessors=True)
     pred = pred.astype(np.int32)
@@ -167,6 +171,38 @@ def distance_matrix(cspace, points_rc, *, corner_radius_px: float | None = None
     fallback = _repair_disconnected(free, pts, lengths, source_of, extra) if not exact else ()
     return GeodesicResult(lengths, pts, exact, int(corners.ij.shape[0]), fallback, xy2 / 2.0,
                           pred, anchors, tree_uu, taut_uu, source_of, extra)
+
+
+def _spread(points2: np.ndarray, k: int) -> np.ndarray:
+    """Indices of k points spread over the map (farthest-point order from point 0)."""
+    chosen = [0]
+    gap = np.hypot(*(points2 - points2[0]).T)
+    for _ in range(min(k, len(points2)) - 1):
+        chosen.append(int(np.argmax(gap)))
+        gap = np.minimum(gap, np.hypot(*(points2 - points2[chosen[-1]]).T))
+    return np.unique(chosen)
+
+
+def _core_graph(xy2, graph, n):
+    """The subgraph of the nodes on shortest paths between points that matter: the full trees
+    of ``CORE_SOURCES`` spread points (and of one point per component) to every point, and
+    every point's tree up to ``CORE_LOCAL_PX``. Pairs up to that length keep their exact
+    graph distance; farther pairs nearly always do (a few tenths of a percent otherwise, on
+    willow-full-0.05). Returns the core's node coordinates (points first) and graph.
+    """
+    _, comp = csgraph.connected_components(graph, directed=False)
+    _, first = np.unique(comp[:n], return_index=True)
+    sources = np.union1d(_spread(xy2[:n], CORE_SOURCES), first)
+    keep = np.zeros(graph.shape[0], dtype=bool)
+    keep[:n] = True
+    for rows, limit in ((sources, np.inf), (np.arange(n), CORE_LOCAL_PX)):
+        dist, pred = csgraph.dijkstra(graph, directed=True, indices=rows, limit=limit,
+                                      return_predecessors=True)
+        tree, dst = np.nonzero(np.isfinite(dist[:, :n]))
+        flat = mark_paths(pred.reshape(-1), graph.shape[0], rows, tree, dst)
+        keep[flat % graph.shape[0]] = True
+    idx = np.nonzero(keep)[0]
+    return xy2[idx], graph[idx][:, idx]
 
 
 def _by_point(dist_uu, source_of):
