@@ -19,12 +19,39 @@ import numpy as np
 from scipy import ndimage
 
 
+_FINISH_COLUMNS = 1 << 14  # the march's last few segments: all their columns in one batch
+
+
+def _column_cells(flat, width, k, x0f, x1f, dy, den, base):
+    """Skip values of the (at most two) cells that each segment meets in column k, and
+    whether it runs along the grid line between them instead (then one free side suffices).
+
+    float64 floor/ceil of integer ratios is exact here: numerators stay far below 2**53, and
+    a ratio that is not an integer is at least 1/den away from one.
+    """
+    xa = np.maximum(2.0 * k, x0f)
+    xb = np.minimum(2.0 * k + 2.0, x1f)
+    na = base + (xa - x0f) * dy
+    nb = base + (xb - x0f) * dy
+    j_lo = np.floor(np.minimum(na, nb) / den)
+    j_hi = np.ceil(np.maximum(na, nb) / den) - 1.0
+    # j_lo..j_hi spans at most two rows; j_hi < j_lo: the segment lies on the grid line y = j_lo
+    on_line = j_hi < j_lo
+    cell_lo = ((j_lo + 1.0) * width + (k + 1.0)).astype(np.intp)
+    s_lo = flat[cell_lo]
+    s_hi = flat[np.where(on_line, cell_lo - width,
+                         cell_lo + (j_hi - j_lo).astype(np.intp) * width)]
+    bad = (np.maximum(s_lo, s_hi) == 0) | (~on_line & (np.minimum(s_lo, s_hi) == 0))
+    return s_lo, s_hi, bad
+
+
 def _march(skip_pad: np.ndarray, y0, x0, y1, x1) -> np.ndarray:
     """Free flags for x-major segments (|dx| >= |dy|, dx > 0) on a padded skip grid.
 
     ``skip_pad`` holds, per cell, 0 if blocked, else how many columns the march may advance
     from it unchecked (Chebyshev clearance - 1, or ``_cone_skip``; at least 1): every cell the
-    segment can meet in those columns is free.
+    segment can meet in those columns is free. Once few columns are left in all, they are
+    checked in one batch, without skips.
     """
     n = y0.shape[0]
     ok = np.ones(n, dtype=bool)
@@ -32,37 +59,32 @@ def _march(skip_pad: np.ndarray, y0, x0, y1, x1) -> np.ndarray:
         return ok
     flat = skip_pad.ravel()
     width = skip_pad.shape[1]
-    # float64 floor/ceil of integer ratios is exact: numerators stay far below 2**53, and a
-    # ratio that is not an integer is at least 1/den away from one
-    den = 2.0 * (x1 - x0)
-    dy = (y1 - y0).astype(np.float64)
-    x0f = x0.astype(np.float64)
-    x1f = x1.astype(np.float64)
-    base = y0 * den / 2.0  # numerator of 2*y at x = x0, over dx
-    k = (x0 // 2).astype(np.float64)
-    k_last = ((x1 + 1) // 2 - 1).astype(np.float64)
+    seg = [(x0 // 2).astype(np.float64), ((x1 + 1) // 2 - 1).astype(np.float64),
+           x0.astype(np.float64), x1.astype(np.float64), (y1 - y0).astype(np.float64),
+           2.0 * (x1 - x0), y0 * (x1 - x0) * 1.0]  # k, k_last, x0, x1, dy, den, base
     active = np.arange(n)
     while active.size:
-        xa = np.maximum(2.0 * k, x0f)
-        xb = np.minimum(2.0 * k + 2.0, x1f)
-        na = base + (xa - x0f) * dy
-        nb = base + (xb - x0f) * dy
-        j_lo = np.floor(np.minimum(na, nb) / den)
-        j_hi = np.ceil(np.maximum(na, nb) / den) - 1.0
-        # j_lo..j_hi spans at most two rows; j_hi < j_lo: the segment lies on the grid line
-        # y = j_lo, free if a cell on either side is free
-        on_line = j_hi < j_lo
-        cell_lo = ((j_lo + 1.0) * width + (k + 1.0)).astype(np.intp)
-        s_lo = flat[cell_lo]
-        s_hi = flat[np.where(on_line, cell_lo - width, cell_lo + (j_hi - j_lo).astype(np.intp) * width)]
-        skip = np.maximum(s_lo, s_hi)  # each free cell's clear area covers the next skip
-        bad = (skip == 0) | (~on_line & (np.minimum(s_lo, s_hi) == 0))
+        left = seg[1] - seg[0] + 1
+        if left.sum() <= _FINISH_COLUMNS:
+            _finish(flat, width, ok, active, seg, left.astype(np.intp))
+            break
+        s_lo, s_hi, bad = _column_cells(flat, width, seg[0], *seg[2:])
         ok[active[bad]] = False
-        k = k + skip
-        go = ~bad & (k <= k_last)
+        seg[0] = seg[0] + np.maximum(s_lo, s_hi)  # each free cell's clear area covers the skip
+        go = ~bad & (seg[0] <= seg[1])
         active = active[go]
-        k, k_last, x0f, x1f, dy, den, base = (v[go] for v in (k, k_last, x0f, x1f, dy, den, base))
+        seg = [v[go] for v in seg]
     return ok
+
+
+def _finish(flat, width, ok, active, seg, left):
+    """Every remaining column of the active segments at once; clears their flags where a
+    column is blocked."""
+    which = np.repeat(np.arange(active.size), left)
+    step = np.arange(which.size) - np.repeat(np.cumsum(left) - left, left)
+    k = seg[0][which] + step
+    _, _, bad = _column_cells(flat, width, k, *(v[which] for v in seg[2:]))
+    ok[active[which[bad]]] = False
 
 
 def segments_free_doubled(skip_pad: np.ndarray, skip_pad_t: np.ndarray,
