@@ -23,11 +23,29 @@ from gridplan._los import segments_free
 def last_segment_to_nearest_guard(cspace: np.ndarray, p, guards_rc: np.ndarray, radius_px: int):
     """The vertex v(n-1) (int (2,), map cell) before ``p`` on the shortest path from the
     nearest guard (by path length, searched within ``radius_px`` of ``p``) to ``p``; None when
-    no guard is reachable in that window or ``p`` is not in ``cspace``."""
-    H, W = cspace.shape
+    no guard is reachable in that window or ``p`` is not in ``cspace``.
+
+    The search runs first in a smaller window, twice the distance to the nearest guard as the
+    crow flies: a path found there no longer than the window's half-size stays inside it, and
+    so does every shorter one, so it is the answer of the full window too.
+    """
     pr, pc = int(p[0]), int(p[1])
     if not cspace[pr, pc] or len(guards_rc) == 0:
         return None
+    crow_px = float(np.sqrt((((np.asarray(guards_rc) - (pr, pc)) ** 2).sum(axis=1)).min()))
+    small_px = int(np.ceil(2 * crow_px)) + 2
+    if small_px < radius_px:
+        found = _search(cspace, (pr, pc), guards_rc, small_px)
+        if found is not None and found[1] <= small_px:
+            return found[0]
+    found = _search(cspace, (pr, pc), guards_rc, radius_px)
+    return None if found is None else found[0]
+
+
+def _search(cspace: np.ndarray, p, guards_rc: np.ndarray, radius_px: int):
+    """(v(n-1), path length in cells) within the window of ``radius_px`` around ``p``, or None."""
+    H, W = cspace.shape
+    pr, pc = p
     r0, r1 = max(pr - radius_px, 0), min(pr + radius_px + 1, H)
     c0, c1 = max(pc - radius_px, 0), min(pc + radius_px + 1, W)
     local = cspace[r0:r1, c0:c1]
@@ -43,12 +61,13 @@ def last_segment_to_nearest_guard(cspace: np.ndarray, p, guards_rc: np.ndarray, 
     if len(reached) == 0:
         return None
     nearest = reached[int(np.argmin(costs[reached[:, 0], reached[:, 1]]))]
+    cost = float(costs[nearest[0], nearest[1]])
     path = np.asarray(mcp.traceback(tuple(nearest)))  # from p to the guard
     if len(path) == 1:
-        return path[0] + (r0, c0)
+        return path[0] + (r0, c0), cost
     # the exact centre-to-centre test of every path cell from p at once; for segments between
     # cell centres "stays in closed free cells" (_los) is the same relation as exact_visible
     seen = segments_free(local, np.repeat(path[:1] + 0.5, len(path) - 1, axis=0), path[1:] + 0.5)
     blocked = np.flatnonzero(~seen)
     upto = len(seen) if len(blocked) == 0 else max(int(blocked[0]), 1)
-    return path[upto] + (r0, c0)
+    return path[upto] + (r0, c0), cost
