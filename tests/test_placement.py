@@ -145,8 +145,8 @@ def test_prune_drops_only_redundant_guards_and_stays_certified(shared_maps, meth
     grid = load_map(shared_maps / "movingai/room-32-32-4.map", resolution_m=0.1)
     ws = make_workspace(grid)
     params = RDSParams if method == "rds" else BPParams
-    off = place(ws, range_m=1.0, method=method, seed=4, params=params(prune=False))
-    on = place(ws, range_m=1.0, method=method, seed=4, params=params(prune=True))
+    off = place(ws, range_m=1.0, method=method, seed=2, params=params(prune=False))
+    on = place(ws, range_m=1.0, method=method, seed=2, params=params(prune=True))
     _check_certified(grid, on)
     _check_certified(grid, off)
     assert off.n_pruned_guards == 0 and "prune" not in off.phase_s

@@ -69,8 +69,9 @@ def rds_step(state: CoverState, p, rng: np.random.Generator, k: int, *, p_window
     if state.cspace[p[0], p[1]] and not (candidates == p).all(axis=1).any():
         candidates = np.vstack([candidates, p[None]])
     n = len(candidates)
-    room = 0 if ahead is None else LOOKAHEAD - len(ahead)
-    spare = _spare_border_cells(state, rng, min(_bucket(n) - n, room))
+    slots = _bucket(n) - n
+    refill = ahead is not None and len(ahead) + slots <= LOOKAHEAD  # all slots at once: one border scan
+    spare = _spare_border_cells(state, rng, slots if refill else 0)
     gains, packed = state.kernel.gains(np.vstack([candidates, spare]), state.coverage)
     best = int(np.argmax(gains[:n]))
     guard = candidates[best]
