@@ -53,14 +53,16 @@ class BPParams(PruneOption):
     k: candidates of the small-region rule and of the RDS fallback and repair.
     segment_samples: cells scored along the last path segment (external rule).
     crumb_cells: regions (8-connected parts) smaller than this are left to RDS steps at the
-    end (0: every region by the paper's rules).
+    end (0: every region by the paper's rules; 32 cells is 0.08 m^2 at 0.05 m per cell, the
+    shadow slivers of scan specks: on willow-full-0.05 at 5 m, 8 left BP +6 % guards over RDS
+    and 1.2x its time, 32 +2 % and about its time).
     prune (keyword): see ``PruneOption``."""
 
     d_b_m: float | None = None
     small_region_factor: float = 0.25
     k: int = 50
     segment_samples: int = 32
-    crumb_cells: int = 8
+    crumb_cells: int = 32
 
     def __post_init__(self):
         super().__post_init__()
