@@ -3,13 +3,15 @@ per placement for RDS and BP; a plain greedy set cover over all cspace cells for
 the small maps.
 
     python bench/placement.py [--seeds 20] [--ranges 2 3 4 5] [--maps willow office_a ...]
-                              [--greedy-maps lse_arena room-64-64-8]
+                              [--greedy-maps lse_arena room-64-64-8] [--faithful]
 
-Time per placement is the median over seeds of ``Placement.total_s`` (method, exact
-certificate and repair); the first placement of each (map, range) is a warm-up that compiles
-the kernel and is not counted. Greedy: every cspace cell is a candidate (kernel windows,
+Time per placement is the median over seeds of ``Placement.total_s`` (method, pruning, exact
+certificate and repair); the first placement of each (map, range) and method is a warm-up that
+compiles the kernel and is not counted; the seeds alternate between the methods (same machine
+load for both). Greedy: every cspace cell is a candidate (kernel windows,
 completed exactly at shadow edges like the placements), lazy greedy by gain, then the same
-certificate check.
+certificate check. ``--faithful``: the methods as published (no redundant-guard pruning, BP's
+crumbs by its own rules); the "pruned" columns give the mean guards pruning dropped.
 """
 from __future__ import annotations
 
@@ -25,7 +27,7 @@ import numpy as np
 
 from gridplan.certify import certify
 from gridplan.maps import load_map
-from gridplan.placement import place
+from gridplan.placement import BPParams, RDSParams, place
 from gridplan.placement._exact import complete_window, pad_free
 from gridplan.visibility import VisibilityKernel
 from gridplan.workspace import make_workspace
@@ -81,22 +83,35 @@ def greedy_cover(workspace, range_px: float) -> int:
     return len(guards)
 
 
-def bench_map(name: str, ranges, seeds: int, greedy: bool) -> list[dict]:
+def method_params(faithful: bool) -> dict:
+    """Params per method: the defaults, or the paper's methods as published."""
+    if faithful:
+        return {"rds": RDSParams(prune=False), "bp": BPParams(prune=False, crumb_cells=0)}
+    return {"rds": RDSParams(), "bp": BPParams()}
+
+
+def bench_map(name: str, ranges, seeds: int, greedy: bool, params: dict) -> list[dict]:
     path, resolution_m = MAPS[name]
     grid = load_map(path, resolution_m=resolution_m)
     workspace = make_workspace(grid)
     rows = []
     for range_m in ranges:
         row = {"map": name, "range_m": range_m}
-        for method in ("rds", "bp"):
-            place(workspace, range_m=range_m, method=method, seed=10_000)  # warm-up (compiles)
-            results = [place(workspace, range_m=range_m, method=method, seed=s) for s in range(seeds)]
-            assert all(r.coverage_fraction == 1.0 for r in results)
-            counts = [r.n_guards for r in results]
+        methods = ("rds", "bp")
+        for method in methods:  # warm-up (compiles)
+            place(workspace, range_m=range_m, method=method, seed=10_000, params=params[method])
+        results = {method: [] for method in methods}
+        for s in range(seeds):  # the methods alternate, so both see the same machine load
+            for method in methods:
+                results[method].append(place(workspace, range_m=range_m, method=method, seed=s, params=params[method]))
+        for method, runs in results.items():
+            assert all(r.coverage_fraction == 1.0 for r in runs)
+            counts = [r.n_guards for r in runs]
             row[method] = (
                 statistics.mean(counts),
                 statistics.stdev(counts) if len(counts) > 1 else 0.0,
-                statistics.median(r.total_s for r in results),
+                statistics.median(r.total_s for r in runs),
+                statistics.mean(r.n_pruned_guards for r in runs),
             )
             log.info("%s %g m %s: %s", name, range_m, method, row[method])
         row["greedy"] = greedy_cover(workspace, range_m / grid.resolution_m) if greedy else None
@@ -110,7 +125,8 @@ def _format(row) -> str:
     greedy = "" if row["greedy"] is None else str(row["greedy"])
     return (
         f"| {row['map']} | {row['range_m']:g} | {rds[0]:.1f} ± {rds[1]:.1f} | {bp[0]:.1f} ± {bp[1]:.1f} "
-        f"| {100 * (bp[0] / rds[0] - 1):+.1f} % | {greedy} | {rds[2]:.2f} | {bp[2]:.2f} | {bp[2] / rds[2]:.2f} |"
+        f"| {100 * (bp[0] / rds[0] - 1):+.1f} % | {greedy} | {rds[2]:.2f} | {bp[2]:.2f} | {bp[2] / rds[2]:.2f} "
+        f"| {rds[3]:.1f} | {bp[3]:.1f} |"
     )
 
 
@@ -122,16 +138,20 @@ def main() -> None:
                     choices=sorted(MAPS))
     ap.add_argument("--greedy-maps", nargs="*", default=["lse_arena", "room-64-64-8", "brsu-c069"],
                     choices=sorted(MAPS), help="maps on which the greedy set cover also runs")
+    ap.add_argument("--faithful", action="store_true", help="no pruning, BP crumbs by its own rules")
     args = ap.parse_args()
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s")
     for noisy in ("gridplan", "jax"):
         logging.getLogger(noisy).setLevel(logging.WARNING)
-    print(f"# {platform.machine()} {platform.processor() or ''}, {args.seeds} seeds, {time.strftime('%Y-%m-%d')}")
-    print("| map | range m | RDS guards | BP guards | BP vs RDS | greedy | RDS s | BP s | BP s / RDS s |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    params = method_params(args.faithful)
+    print(f"# {platform.machine()} {platform.processor() or ''}, {args.seeds} seeds, {time.strftime('%Y-%m-%d')}, "
+          f"params {params}")
+    print("| map | range m | RDS guards | BP guards | BP vs RDS | greedy | RDS s | BP s | BP s / RDS s "
+          "| RDS pruned | BP pruned |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     maps = list(dict.fromkeys(args.maps + list(args.greedy_maps)))
     for name in maps:
-        bench_map(name, args.ranges, args.seeds, greedy=name in args.greedy_maps)
+        bench_map(name, args.ranges, args.seeds, greedy=name in args.greedy_maps, params=params)
 
 
 if __name__ == "__main__":
