@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gridplan.routing import solve_minmax
+from gridplan.routing import RoutingParams, SOMParams, solve_minmax
 
 MTSP = Path(__file__).resolve().parents[2] / "shared" / "mtsp"
 INSTANCES = ("eil51", "berlin52", "eil76", "rat99")
@@ -88,7 +88,7 @@ def timed(fn, repeats: int):
     return out, statistics.median(times)
 
 
-def run(instances, robots, repeats: int, long_s: float) -> list[dict]:
+def run(instances, robots, repeats: int, long_s: float, params: RoutingParams) -> list[dict]:
     known = best_known()
     rows = []
     for name in instances:
@@ -96,10 +96,10 @@ def run(instances, robots, repeats: int, long_s: float) -> list[dict]:
         dist = euclidean(xy)
         for m in robots:
             t = time.perf_counter()
-            solve_minmax(xy, m=m, seeds=64)                            # compile
+            solve_minmax(xy, m=m, seeds=64, params=params)             # compile
             compile_s = time.perf_counter() - t
-            res64, wall64 = timed(lambda: solve_minmax(xy, m=m, seeds=64), repeats)
-            res256, wall256 = timed(lambda: solve_minmax(xy, m=m, seeds=256), 1)
+            res64, wall64 = timed(lambda: solve_minmax(xy, m=m, seeds=64, params=params), repeats)
+            res256, wall256 = timed(lambda: solve_minmax(xy, m=m, seeds=256, params=params), 1)
             row = dict(instance=name, m=m, best_known=known.get((name, m)), wall64_s=wall64,
                        wall256_s=wall256, first_call64_s=compile_s, lower_bound=res64.lower_bound)
             for k in SEED_COUNTS:
@@ -156,13 +156,18 @@ def main(argv=None):
     ap.add_argument("--repeats", type=int, default=1, help="timing repeats of the 64-seed run")
     ap.add_argument("--ortools-long-s", type=float, default=5.0)
     ap.add_argument("--full", action="store_true", help="OR-Tools long runs at 30 s, 3 repeats")
+    ap.add_argument("--gain0", default=None, help="SOM initial gain: a number, or 'somhom' for "
+                    "12.41 n + 0.06 (default: SOMParams' default)")
     args = ap.parse_args(argv)
+    gain0 = SOMParams().gain0 if args.gain0 is None else (None if args.gain0 == "somhom" else float(args.gain0))
+    params = RoutingParams(som=SOMParams(gain0=gain0))
     long_s = 30.0 if args.full else args.ortools_long_s
     repeats = max(args.repeats, 3) if args.full else args.repeats
     print(f"machine: {platform.node()} {platform.processor() or platform.machine()}, "
-          f"{__import__('os').cpu_count()} CPUs; repeats {repeats}; OR-Tools long {long_s:g} s")
+          f"{__import__('os').cpu_count()} CPUs; repeats {repeats}; OR-Tools long {long_s:g} s; "
+          f"SOM gain0 {gain0}")
     print(HEADER, flush=True)
-    rows = run(args.instances, args.m, repeats, long_s)
+    rows = run(args.instances, args.m, repeats, long_s, params)
     print(summary(rows, long_s))
 
 

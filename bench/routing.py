@@ -21,7 +21,7 @@ import time
 
 import numpy as np
 
-from gridplan.routing import solve_minmax
+from gridplan.routing import RoutingParams, SOMParams, solve_minmax
 from gridplan.routing.som_batch import bucket_size, som_batch, som_routes
 from mtsp import euclidean, ortools_minmax
 
@@ -32,17 +32,28 @@ def _wall(fn) -> float:
     return time.perf_counter() - t
 
 
-def batch_scaling(n: int, m: int, seed_counts) -> None:
+HEADER = ("| seeds | SOM s | x one seed (SOM) | solve_minmax s | x one seed (solve) | first call s |\n"
+          "|---|---|---|---|---|---|")
+
+
+def _row(s, som_s, total, first, one):
+    return (f"| {s} | {som_s:.2f} | {som_s / one[0]:.1f} | {total:.2f} | {total / one[1]:.1f} | "
+            f"{first:.2f} |")
+
+
+def batch_scaling(n: int, m: int, seed_counts, params: RoutingParams, repeats: int) -> None:
     xy = np.random.default_rng(0).random((n, 2)) * 100
     print(f"\n### Batch scaling: {n} random points, m = {m}\n")
-    print("| seeds | SOM s | solve_minmax s | x one seed (solve) | first call s |\n|---|---|---|---|---|")
+    print(HEADER)
     one = None
     for s in seed_counts:
-        first = _wall(lambda: solve_minmax(xy, m=m, seeds=s))
-        som_s = _wall(lambda: som_routes(xy, None, depot=0, m=m, seeds=range(s)))
-        total = _wall(lambda: solve_minmax(xy, m=m, seeds=s))
-        one = one or total
-        print(f"| {s} | {som_s:.2f} | {total:.2f} | {total / one:.1f} | {first:.2f} |", flush=True)
+        first = _wall(lambda: solve_minmax(xy, m=m, seeds=s, params=params))
+        reps = repeats if s <= 16 else 1
+        som_s = _median_wall(lambda: som_routes(xy, None, depot=0, m=m, seeds=range(s),
+                                                params=params.som), reps)
+        total = _median_wall(lambda: solve_minmax(xy, m=m, seeds=s, params=params), reps)
+        one = one or (som_s, total)
+        print(_row(s, som_s, total, first, one), flush=True)
 
 
 def _median_wall(fn, repeats: int) -> float:
@@ -50,7 +61,7 @@ def _median_wall(fn, repeats: int) -> float:
 
 
 def map_scaling(map_path: str, resolution_m: float, range_m: float, m: int, seed_counts,
-                repeats: int) -> None:
+                repeats: int, routing: RoutingParams) -> None:
     from gridplan.params import MapParams, PlanParams
     from gridplan.plan import place_guards, prepare
 
@@ -61,21 +72,31 @@ def map_scaling(map_path: str, resolution_m: float, range_m: float, m: int, seed
     n = len(xy) - 1
     print(f"\n### Batch scaling on a map: {map_path} ({resolution_m} m/px), range {range_m} m, "
           f"{n} guards (bucket {bucket_size(n)}), m = {m}, geodesic distances\n")
-    print("| seeds | SOM s | solve_minmax s | x one seed (solve) | first call s |\n|---|---|---|---|---|")
+    print(HEADER)
     one = None
     for s in seed_counts:
-        first = _wall(lambda: solve_minmax(xy, m=m, seeds=s, distances=dist))
+        first = _wall(lambda: solve_minmax(xy, m=m, seeds=s, distances=dist, params=routing))
         reps = repeats if s <= 16 else 1
-        som_s = _median_wall(lambda: som_routes(xy, dist, depot=0, m=m, seeds=range(s)), reps)
-        total = _median_wall(lambda: solve_minmax(xy, m=m, seeds=s, distances=dist), reps)
-        one = one or total
-        print(f"| {s} | {som_s:.2f} | {total:.2f} | {total / one:.1f} | {first:.2f} |", flush=True)
+        som_s = _median_wall(lambda: som_routes(xy, dist, depot=0, m=m, seeds=range(s),
+                                                params=routing.som), reps)
+        total = _median_wall(lambda: solve_minmax(xy, m=m, seeds=s, distances=dist,
+                                                  params=routing), reps)
+        one = one or (som_s, total)
+        print(_row(s, som_s, total, first, one), flush=True)
     xy1, dist1 = placed[1].points_xy, placed[1].lengths_m
     before = som_batch._cache_size()
-    wall = _wall(lambda: solve_minmax(xy1, m=m, seeds=seed_counts[-1], distances=dist1))
+    wall = _wall(lambda: solve_minmax(xy1, m=m, seeds=seed_counts[-1], distances=dist1,
+                                      params=routing))
     print(f"- placement seed 1: {len(xy1) - 1} guards (bucket {bucket_size(len(xy1) - 1)}), "
           f"{som_batch._cache_size() - before} new SOM compilation(s), {wall:.2f} s for "
           f"{seed_counts[-1]} seeds")
+
+
+def som_params(gain0: str | None) -> SOMParams:
+    """``--gain0``: None -> the default, 'somhom' -> Somhom's rule, else a number."""
+    if gain0 is None:
+        return SOMParams()
+    return SOMParams(gain0=None if gain0 == "somhom" else float(gain0))
 
 
 def random_vs_ortools(sizes, m: int, seeds: int) -> None:
@@ -107,12 +128,16 @@ def main(argv=None):
     ap.add_argument("--repeats", type=int, default=3, help="median of this many (<= 16 seeds)")
     ap.add_argument("--only-map", action="store_true")
     ap.add_argument("--skip-random", action="store_true")
+    ap.add_argument("--gain0", default=None, help="SOM initial gain: a number, or 'somhom' for "
+                    "12.41 n + 0.06 (default: SOMParams' default)")
     args = ap.parse_args(argv)
+    routing = RoutingParams(som=som_params(args.gain0))
     print(f"machine: {platform.node()} {platform.machine()}, {os.cpu_count()} CPUs, "
-          f"load average {os.getloadavg()[0]:.1f}")
+          f"load average {os.getloadavg()[0]:.1f}; SOM gain0 {routing.som.gain0}")
     if not args.only_map:
-        batch_scaling(args.n, args.m, args.seed_counts)
-    map_scaling(args.map, args.resolution, args.range, args.m, args.seed_counts, args.repeats)
+        batch_scaling(args.n, args.m, args.seed_counts, routing, args.repeats)
+    map_scaling(args.map, args.resolution, args.range, args.m, args.seed_counts, args.repeats,
+                routing)
     if not (args.only_map or args.skip_random):
         random_vs_ortools(args.sizes, args.random_m, args.random_seeds)
 
