@@ -44,7 +44,8 @@ som_batch = jax.jit(_batch, static_argnames=("m", "params", "mode"))
 """``som_batch(keys, prob, m=, params=, mode=)``: :func:`som_winners` vmapped over keys, jitted."""
 
 
-def _workers() -> int:
+def cpu_workers() -> int:
+    """The CPU cores this process may use (threads of the seed-parallel stages)."""
     return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count())
 
 
@@ -56,7 +57,7 @@ def som_batch_parallel(keys, prob, *, m: int, params: SOMParams, mode: str, work
     (results dropped), so every slice has one shape: one compilation per seed count.
     """
     S = keys.shape[0]
-    workers = min(workers or _workers(), S)
+    workers = min(workers or cpu_workers(), S)
     if workers == 1:
         return som_batch(keys, prob, m=m, params=params, mode=mode)
     size = -(-S // workers)
