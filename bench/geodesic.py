@@ -2,6 +2,8 @@
 
     python bench/geodesic.py                 # timings: 100/300/1000 points, two maps
     python bench/geodesic.py --accuracy      # radius-limited graph against the exact one
+    python bench/geodesic.py --accuracy --accuracy-maps willow-full-0.05 --accuracy-points 100 \
+        --reference-radius 256               # against a 256 px radius (exact is too costly)
 
 Maps come from ../shared/maps (free = pixel > 250, the largest 8-connected free component);
 points are random free cells (seed 0). The peer is ``skimage.graph.MCP_Geometric`` (one
@@ -74,24 +76,27 @@ def timings(names, sizes, repeats, peer_sources):
                   f"{per_source * n / ours:.1f} | {np.median(ratio):.4f}, {ratio.min():.4f} |")
 
 
-def accuracy(n):
-    """Default (radius-limited) lengths against the exact graph (every corner pair)."""
-    print("| map | points | corners | pairs | median excess | p99 | max | exact s | default s |")
-    print("|---|---|---|---|---|---|---|---|---|")
-    for name in ("Freiburg79_scan", "willow-full-0.1"):
+def accuracy(n, names, reference_radius_px):
+    """Default (radius-limited) lengths against the exact graph (every corner pair), or against
+    the same method with a larger radius where the exact graph is too costly."""
+    print("| map | points | corners | reference | pairs | median excess | p99 | max | "
+          "reference s | default s |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for name in names:
         cspace = load_cspace(name)
         pts = random_points(cspace, n)
         t0 = time.perf_counter()
-        exact = distance_matrix(cspace, pts, corner_radius_px=np.inf)
+        ref = distance_matrix(cspace, pts, corner_radius_px=reference_radius_px)
         t1 = time.perf_counter()
         fast = distance_matrix(cspace, pts, corner_radius_px=64.0)
         t2 = time.perf_counter()
         iu = np.triu_indices(n, 1)
-        ok = np.isfinite(exact.lengths_px[iu]) & (exact.lengths_px[iu] > 0)
-        excess = fast.lengths_px[iu][ok] / exact.lengths_px[iu][ok] - 1
-        print(f"| {name} | {n} | {exact.n_corners} | {ok.sum()} | {np.median(excess):.2e} | "
-              f"{np.quantile(excess, 0.99):.2e} | {excess.max():.2e} | {t1 - t0:.1f} | "
-              f"{t2 - t1:.1f} |")
+        ok = np.isfinite(ref.lengths_px[iu]) & (ref.lengths_px[iu] > 0)
+        excess = fast.lengths_px[iu][ok] / ref.lengths_px[iu][ok] - 1
+        label = "exact" if ref.exact else f"radius {reference_radius_px:g}"
+        print(f"| {name} | {n} | {ref.n_corners} | {label} | {ok.sum()} | "
+              f"{np.median(excess):.2e} | {np.quantile(excess, 0.99):.2e} | {excess.max():.2e} | "
+              f"{t1 - t0:.1f} | {t2 - t1:.1f} |")
 
 
 def main():
@@ -103,9 +108,13 @@ def main():
     ap.add_argument("--peer-sources", type=int, default=5)
     ap.add_argument("--accuracy", action="store_true")
     ap.add_argument("--accuracy-points", type=int, default=200)
+    ap.add_argument("--accuracy-maps", nargs="+", default=["Freiburg79_scan", "willow-full-0.1"],
+                    choices=sorted(NAMED))
+    ap.add_argument("--reference-radius", type=float, default=np.inf,
+                    help="corner radius of the reference (default: exact, every corner pair)")
     args = ap.parse_args()
     if args.accuracy:
-        accuracy(args.accuracy_points)
+        accuracy(args.accuracy_points, args.accuracy_maps, args.reference_radius)
     else:
         timings(args.maps, args.sizes, args.repeats, args.peer_sources)
 

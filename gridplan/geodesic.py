@@ -12,13 +12,15 @@ corners) the lengths are the true shortest paths in the union of closed free cel
 cell centres: the tests check this against Dijkstra over *every* lattice point and cell centre
 on random small maps. Noisy scan maps have tens of thousands of corners (willow-full-0.05:
 24 288); there corners are joined only within ``DEFAULT_RADIUS_PX`` (points also to their 32
-nearest corners), so long straight lines become chains of corner hops; each path is then pulled
-taut by line-of-sight shortcuts over its nodes. The lengths are upper bounds, measured in
-``bench/RESULTS.md`` (*Geodesic distances*): willow-full at 0.1 m, 200 points, against the
-exact graph: median +0 %, 99th percentile +0.9 %, worst +4.4 %; willow-full-0.05 against a
-256 px radius: median +0.9 %, p99 +7.7 %, worst +19.8 % (detours through corner chains). A pair
-that the limited graph cannot connect although the cells are 8-connected gets an 8-connected
-grid path, string-pulled (``fallback``).
+nearest corners), so long straight lines become chains of corner hops. Dijkstra from every
+point then runs on a *core* of that graph (``_core_graph``: the nodes on the trees of a few
+spread points and on every point's trees up to ``CORE_LOCAL_PX``; on willow-full-0.05 2.4 k of
+16 k nodes), and each tree is pulled taut from its root (:mod:`gridplan._shortcut`); a pair
+keeps the shorter of its two trees' paths. The lengths are upper bounds, measured in
+``bench/RESULTS.md`` (*Geodesic distances*) against the exact graph (willow-full at 0.1 m) and
+against a 256 px radius (willow-full-0.05; the radius-limited graph sometimes detours through
+corner chains). A pair that the limited graph cannot connect although the cells are
+8-connected gets an 8-connected grid path, string-pulled (``fallback``).
 
 Also useful: ``path(i, j)`` gives the polyline for the BP step "shortest path from the nearest
 guard"; the nearest point of each point by path length is ``lengths_px.argmin`` off the
