@@ -9,9 +9,6 @@ decays, ``G <- (1 - alpha) G``. The run stops when every guard's winner lies wit
 ``stop_distance`` of it, or after ``max_epochs``. The route of robot ``r`` is the depot, the
 guards won by ring ``r`` in ring order, the depot.
 
-Ring lengths are kept as per-link lengths: a presentation recomputes only the links that touch
-the moved window (``2 reach + 2`` of them, plus slot 0's depot link), not all ``M + 1``.
-
 Two spaces share the loop (``mode``):
 
 - ``"euclidean"``: neurons are plain 2-D points (classic Somhom).
@@ -129,7 +126,7 @@ class SOMOutput(NamedTuple):
 
 class _State(NamedTuple):
     neurons: PointNeurons | EdgeNeurons   # fields (m, M_pad)
-    links: jax.Array                   # (m, M_pad + 1) link lengths, see :func:`_links`
+    ring_length: jax.Array             # (m,)
     gain: jax.Array                    # ()
     key: jax.Array
     epoch: jax.Array                   # ()
@@ -176,30 +173,23 @@ class PointNeurons(NamedTuple):
     y: jax.Array
 
 
+def _last(nr, index):
+    """Neuron ``index`` (a traced scalar) of the last axis, with that axis removed."""
+    return jax.tree.map(lambda z: jnp.take(z, index, axis=-1), nr)
+
+
 def _shift(nr):
     """``q[..., k] = nr[..., k + 1]`` (the last one wraps; it is masked by the caller)."""
     return jax.tree.map(lambda z: jnp.roll(z, -1, axis=-1), nr)
 
 
-def _links(space, prob, rings, M):
-    """``(m, M_pad + 1)`` lengths of the links of each ring ``depot -> 0 -> ... -> M-1 -> depot``:
-    entry ``u < M - 1`` is ``u -> u + 1``, ``M - 1`` is ``M - 1 -> depot``, ``M`` is
-    ``0 -> depot`` (the depot link of slot 0), the rest 0; a ring's length is its row's sum."""
-    inner = space.between(prob, rings, _shift(rings))
-    to_depot = space.dist_to(prob, rings, prob.depot)
-    first = to_depot[..., :1]
-    u = jnp.arange(inner.shape[-1] + 1)
-    pad = lambda z: jnp.pad(z, ((0, 0), (0, 1)))
-    return jnp.where(u < M - 1, pad(inner), jnp.where(u == M - 1, pad(to_depot),
-                                                      jnp.where(u == M, first, 0.0)))
-
-
-def _relink(space, prob, links, neurons, r, u, M):
-    """``links`` with ring ``r``'s links ``u`` (indices as in :func:`_links`) recomputed."""
-    p = jax.tree.map(lambda z: z[r, jnp.where(u < M, u, 0)], neurons)
-    q = jax.tree.map(lambda z, d: jnp.where(u < M - 1, z[r, jnp.minimum(u + 1, z.shape[-1] - 1)], d),
-                     neurons, space.depot(prob))
-    return links.at[r, u].set(space.between(prob, p, q))
+def _ring_length(space, prob, ring, M):
+    """Length depot -> ring[..., 0] -> ... -> ring[..., M-1] -> depot (the first M slots)."""
+    inner = space.between(prob, ring, _shift(ring))
+    slots = jnp.arange(inner.shape[-1])
+    inner = jnp.where(slots < M - 1, inner, 0.0).sum(-1)
+    first = jax.tree.map(lambda z: z[..., 0], ring)
+    return inner + (space.dist_to(prob, first, prob.depot) + space.dist_to(prob, _last(ring, M - 1), prob.depot))
 
 
 class _Euclidean:
@@ -211,11 +201,6 @@ class _Euclidean:
         cy = prob.xy[prob.depot, 1] + radius * jnp.sin(theta)
         phi = theta[:, None] + jnp.pi + 2 * jnp.pi * (jnp.arange(M_pad) + 1) / (M + 1).astype(jnp.float32)
         return PointNeurons(cx[:, None] + radius * jnp.cos(phi), cy[:, None] + radius * jnp.sin(phi))
-
-    @staticmethod
-    def depot(prob):
-        """The depot as a neuron: ``between(nr, depot) == dist_to(nr, depot)``."""
-        return PointNeurons(prob.xy[prob.depot, 0], prob.xy[prob.depot, 1])
 
     @staticmethod
     def toward(prob, nr, x):
@@ -256,12 +241,6 @@ class _Graph:
         t = jnp.where(length > 0, jnp.minimum(radius / _safe(length), 0.5), 0.0)
         a = jnp.full((m, M_pad), prob.depot, jnp.int32)
         return EdgeNeurons(a, target.astype(jnp.int32), t, length)
-
-    @staticmethod
-    def depot(prob):
-        """The depot as a neuron (no neuron's ``b`` is the depot, so ``between(nr, depot)`` is
-        ``dist_to(nr, depot)``)."""
-        return EdgeNeurons(prob.depot, prob.depot, jnp.float32(0), jnp.float32(0))
 
     @staticmethod
     def toward(prob, nr, x):
@@ -327,8 +306,6 @@ def som_winners(key: jax.Array, prob: SOMProblem, *, m: int, params: SOMParams, 
     # the host's integer / float64 rules, as tables indexed by the traced sizes
     M = _table([params.neurons_per_ring(k, m) for k in range(n_pad + 1)], np.int32)[n]
     reach = _table([params.reach_slots(k) for k in range(M_pad + 1)], np.int32)[M]
-    reach_pad = params.reach_slots(M_pad)    # >= reach: the static window of moved slots
-    window = jnp.arange(2 * reach_pad + 2) - reach_pad - 1
     gain0 = _table([params.initial_gain(k) for k in range(n_pad + 1)], np.float32)[n]
     slots = jnp.arange(M_pad)
     rings = jnp.arange(m)
@@ -336,7 +313,7 @@ def som_winners(key: jax.Array, prob: SOMProblem, *, m: int, params: SOMParams, 
     padded_neuron = jnp.broadcast_to(slots >= M, (m, M_pad))
 
     def present(i, carry):
-        neurons, links, length, inhibited, sequence, gain, order, ring_order, ring_rank = carry
+        neurons, length, inhibited, sequence, gain, order, ring_order, ring_rank = carry
         x = prob.guards[order[i]]
         weight = (length / jnp.maximum(jnp.mean(length), 1e-30)) ** params.weight_power
         toward = space.toward(prob, neurons, x)
@@ -355,12 +332,11 @@ def som_winners(key: jax.Array, prob: SOMProblem, *, m: int, params: SOMParams, 
         frac = jnp.where(moving, params.mu * jnp.exp(-(delta**2) / gain**2), 0.0)
         moved = space.move(prob, neurons, x, frac, toward)
         neurons = jax.tree.map(lambda new, old: jnp.where(moving, new, old), moved, neurons)
-        # only the links touching a moved slot change: the window's, and slot 0's depot link
-        links = _relink(space, prob, links, neurons, r, jnp.append((j + window) % M, M), M)
-        length = jnp.where(rings == r, links[r].sum(), length)
+        ring = jax.tree.map(lambda z: z[r], neurons)
+        length = jnp.where(rings == r, _ring_length(space, prob, ring, M), length)
         win = r * M_pad + j
         sequence = jax.lax.dynamic_update_index_in_dim(sequence, win, i, 0)
-        return (neurons, links, length, inhibited | (flat_index == win), sequence, gain, order,
+        return (neurons, length, inhibited | (flat_index == win), sequence, gain, order,
                 ring_order, ring_rank)
 
     def epoch(s: _State) -> _State:
@@ -370,19 +346,19 @@ def som_winners(key: jax.Array, prob: SOMProblem, *, m: int, params: SOMParams, 
         order = jnp.argsort(words, stable=True)          # the real guards first
         ring_order = jax.random.permutation(k_rings, m)
         ring_rank = jnp.argsort(ring_order)
-        carry = (s.neurons, s.links, s.links.sum(-1), padded_neuron, s.sequence, s.gain, order,
-                 ring_order, ring_rank)
-        neurons, links, _, _, sequence, *_ = jax.lax.fori_loop(0, n, present, carry)
+        carry = (s.neurons, s.ring_length, padded_neuron, s.sequence, s.gain, order, ring_order,
+                 ring_rank)
+        neurons, length, _, sequence, *_ = jax.lax.fori_loop(0, n, present, carry)
         winner = s.winner.at[order].set(sequence)
         won = jax.tree.map(lambda z: z.reshape(-1)[winner], neurons)
         gap = jnp.where(jnp.arange(n_pad) < n, space.dist_to(prob, won, prob.guards), 0.0)
-        return _State(neurons, links, (1 - params.alpha) * s.gain, key, s.epoch + 1, winner,
+        return _State(neurons, length, (1 - params.alpha) * s.gain, key, s.epoch + 1, winner,
                       sequence, jnp.max(gap) <= prob.stop_distance)
 
     k_init, key = jax.random.split(key)
     neurons = space.init(k_init, prob, m, M_pad, M, n, params.init_radius_fraction * prob.scale)
-    links = _links(space, prob, neurons, M)
+    length = _ring_length(space, prob, neurons, M)
     zeros = jnp.zeros(n_pad, jnp.int32)
-    state = _State(neurons, links, gain0, key, jnp.int32(0), zeros, zeros, jnp.bool_(False))
+    state = _State(neurons, length, gain0, key, jnp.int32(0), zeros, zeros, jnp.bool_(False))
     state = jax.lax.while_loop(lambda s: (s.epoch < params.max_epochs) & ~s.converged, epoch, state)
     return SOMOutput(state.winner, state.epoch, state.converged)

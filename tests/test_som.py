@@ -84,24 +84,6 @@ def test_som_converges_and_assigns_distinct_neurons():
     assert all(len(set(w[:19])) == 19 for w in np.asarray(out.winner).tolist())
 
 
-@pytest.mark.parametrize("mode", ["euclidean", "graph"])
-def test_window_link_update_equals_full_recompute(mode, monkeypatch):
-    """Updating only the moved window's links gives the winners of recomputing every link
-    after every presentation (padded: the window is sized for the padded ring; it wraps past
-    slot 0)."""
-    import gridplan.kernels.som as som
-    xy, d = _instance(20, seed=9)
-    prob = make_problem(xy, None if mode == "euclidean" else d, depot=0, pad_to=bucket_size(19))
-    keys = jax.vmap(jax.random.key)(jnp.arange(3, dtype=jnp.uint32))
-    run = lambda: jax.vmap(lambda k: som.som_winners(k, prob, m=3, params=SOMParams(), mode=mode))(keys)
-    window = run()
-    monkeypatch.setattr(som, "_relink", lambda space, prob, links, neurons, r, u, M:
-                        som._links(space, prob, neurons, M))
-    full = run()
-    np.testing.assert_array_equal(window.winner, full.winner)
-    np.testing.assert_array_equal(window.epochs, full.epochs)
-
-
 def test_graph_move_walks_along_the_path():
     """A graph-mode neuron moved by fraction f toward x is (1 - f) of its distance from x."""
     rng = np.random.default_rng(6)
