@@ -170,7 +170,8 @@ def distance_matrix(cspace, points_rc, *, corner_radius_px: float | None = None
         dist_uu = np.where(taut_uu, np.minimum(taut_len, taut_len.T), dist_uu)
     lengths = _by_point(dist_uu, source_of)
     extra = {}
-    fallback = _repair_disconnected(free, pts, lengths, source_of, extra) if not exact else ()
+    fallback = () if exact else _repair_disconnected(free, (blocked, blocked_t), pts, lengths,
+                                                     source_of, extra)
     return GeodesicResult(lengths, pts, exact, int(corners.ij.shape[0]), fallback, xy2 / 2.0,
                           pred, anchors, tree_uu, taut_uu, source_of, extra)
 
@@ -214,7 +215,7 @@ def _by_point(dist_uu, source_of):
     return out
 
 
-def _repair_disconnected(free, pts, lengths, source_of, extra):
+def _repair_disconnected(free, skips, pts, lengths, source_of, extra):
     """Grid paths for pairs in one 8-connected component that the reduced graph left apart;
     fills ``lengths`` and ``extra`` (keyed by unique-cell pairs), returns the point pairs."""
     labels, _ = ndimage.label(free, structure=np.ones((3, 3)))
@@ -226,7 +227,7 @@ def _repair_disconnected(free, pts, lengths, source_of, extra):
                    if j > i and not np.isfinite(lengths[i, j])]
         if not targets:
             continue
-        for j, poly in zip(targets, grid_path(free, pts[i], pts[targets])):
+        for j, poly in zip(targets, grid_path(free, pts[i], pts[targets], skips)):
             length = float(np.hypot(*np.diff(poly, axis=0).T).sum())
             same = (source_of[:, None] == source_of[i]) & (source_of[None, :] == source_of[j])
             lengths[same | same.T] = length

@@ -147,6 +147,21 @@ def test_distance_matrix_duplicate_points():
     check_paths(free, res)
 
 
+def test_distance_matrix_grid_fallback_when_the_graph_falls_apart():
+    """A U corridor whose bend corners are farther apart than the corner radius: the pair is
+    routed on the grid, on a free path no shorter than the exact one."""
+    free = np.zeros((20, 20), bool)
+    free[0:3, :] = True
+    free[:, 17:] = True
+    free[17:, :] = True
+    pts = np.array([[1, 0], [18, 0]])
+    res = distance_matrix(free, pts, corner_radius_px=2.0)
+    assert res.fallback == ((0, 1),)
+    check_paths(free, res)
+    exact = distance_matrix(free, pts, corner_radius_px=np.inf)
+    assert res.lengths_px[0, 1] >= exact.lengths_px[0, 1] - 1e-9
+
+
 @pytest.mark.parametrize("free, pts, match", [
     (np.ones((4, 4), int), [[0, 0]], "bool"),
     (np.ones((4, 4), bool), [[0.0, 0.0]], "int"),
