@@ -6,9 +6,9 @@ all ``(i, j)`` pairs of every still-improving tour at once and applies each tour
 (best improvement), until no move shortens any tour by more than ``tol``.
 
 Tours of different lengths share one padded ``(B, K + 2)`` array: tour ``b`` holds its depot,
-``sizes[b]`` guards, then the depot repeated. NumPy, because it is not the bottleneck: measured
-on the 2-core CPU, 2-opt of 64 seeds x 2-7 routes of mTSPLib instances takes 0.01-0.03 s
-against 0.3-0.6 s for the SOM (a JAX version was not written or measured).
+``sizes[b]`` guards, then the depot repeated. A tour's result does not depend on the other tours
+of its batch, so :func:`two_opt_routes` runs batches of :data:`TOURS_PER_BATCH`. NumPy (a JAX
+version was not written or measured).
 
 Example::
 
@@ -63,13 +63,19 @@ def two_opt_batch(tours: np.ndarray, sizes: np.ndarray, dist: np.ndarray, *, tol
     return tours
 
 
+TOURS_PER_BATCH = 32
+"""Routes 2-opted together: their ``(K + 2)**2`` sub-matrices stay in cache (measured on 1024
+routes of 300 points: 0.86 s CPU in batches of 32 against 1.85 s all at once)."""
+
+
 def two_opt_routes(routes, dist: np.ndarray, depot: int, *, tol: float = 1e-9) -> list[list[int]]:
     """2-opt each route (a list of guards, depot excluded); returns new lists."""
-    if not routes:
-        return []
-    tours, sizes = pad_routes(routes, depot)
-    tours = two_opt_batch(tours, sizes, dist, tol=tol)
-    return [tours[b, 1 : 1 + s].tolist() for b, s in enumerate(sizes)]
+    out = []
+    for start in range(0, len(routes), TOURS_PER_BATCH):
+        tours, sizes = pad_routes(routes[start:start + TOURS_PER_BATCH], depot)
+        tours = two_opt_batch(tours, sizes, dist, tol=tol)
+        out += [tours[b, 1 : 1 + s].tolist() for b, s in enumerate(sizes)]
+    return out
 
 
 def two_opt_route(route, dist: np.ndarray, depot: int, *, tol: float = 1e-9) -> list[int]:

@@ -52,3 +52,11 @@ def test_two_opt_batch_keeps_guards_depot_and_never_lengthens():
     for b, s in enumerate(sizes):
         assert (padded[b, 1 + s:] == 0).all()
     assert [two_opt_route(r, d, 0) for r in routes] == out
+
+
+def test_two_opt_many_routes_equal_one_by_one():
+    """More routes than one batch holds: each route's result is its own 2-opt's."""
+    rng = np.random.default_rng(2)
+    d = _dist(rng.random((30, 2)))
+    routes = [rng.permutation(np.arange(1, 30))[:rng.integers(0, 29)].tolist() for _ in range(70)]
+    assert two_opt_routes(routes, d, depot=0) == [two_opt_route(r, d, 0) for r in routes]
