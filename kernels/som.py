@@ -59,7 +59,7 @@ class SOMParams:
 
     ``gain0``: the initial gain ``G0``; ``None`` means Somhom's ``12.41 n + 0.06`` (``n``
     guards). The default ``10`` is the other value of ALGORITHMS.md section 7 ("also common"):
-    with ``alpha = 0.1`` Somhom's rule keeps the whole neighbourhood moving rigidly for ~50
+    with ``alpha = 0.1`` Somhom's rule keeps the whole neighbourhood moving rigidly for ~35
     epochs and needs ~85 epochs to converge on 240-300 guards, ``10`` needs about a third of
     them, at equal quality (measured: improved best-of-64 on eil51/berlin52 +0.94 % above best
     known against +1.26 % with Somhom's rule; the same longest route on the office_a map).
