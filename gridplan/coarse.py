@@ -334,6 +334,7 @@ def place_coarse(cp: CoarsePlan, *, range_m: float, method: str, seed: int, para
         range_px=range_px,
         seed=coarse_pl.seed,
         n_repair_guards=coarse_pl.n_repair_guards + n_repair,
+        n_pruned_guards=coarse_pl.n_pruned_guards,
         phase_s=phase_s,
     )
     return placement, anchors, ok

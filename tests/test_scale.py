@@ -106,3 +106,15 @@ def test_certificate_march_matches_offset_table(monkeypatch):
             results.append((cert.n_seen, cert.unseen_rc.tolist(),
                             [C.exact_window(free, g, 17.5).tolist() for g in guards]))
         assert results[0] == results[1]
+
+
+def test_coarse_placement_reports_the_planning_grids_pruning(office):
+    from gridplan.coarse import make_coarse, place_coarse
+    from gridplan.placement import place
+
+    _, ws = P.prepare(office, PlanParams(range_m=2.0))
+    cp = make_coarse(ws, 2)
+    fine, _, _ = place_coarse(cp, range_m=2.0, method="rds", seed=4)
+    on_coarse = place(cp.coarse, range_m=2.0, method="rds", seed=4)
+    assert on_coarse.n_pruned_guards > 0
+    assert fine.n_pruned_guards == on_coarse.n_pruned_guards
