@@ -159,7 +159,8 @@ def main(argv=None):
     ap.add_argument("--gain0", default=None, help="SOM initial gain: a number, or 'somhom' for "
                     "12.41 n + 0.06 (default: SOMParams' default)")
     args = ap.parse_args(argv)
-    gain0 = SOMParams().gain0 if args.gain0 is None else (None if args.gain0 == "somhom" else float(args.gain0))
+    gain0 = SOMParams().gain0 if args.gain0 is None else (
+        None if args.gain0 == "somhom" else float(args.gain0))
     params = RoutingParams(som=SOMParams(gain0=gain0))
     long_s = 30.0 if args.full else args.ortools_long_s
     repeats = max(args.repeats, 3) if args.full else args.repeats

@@ -96,11 +96,12 @@ def minmax_local_search(routes, dist: np.ndarray, depot: int,
             break
         tour = _tour(routes[r], depot)
         rows, cols = dist[tour], dist[:, tour]
+        args = (routes, lengths, r, dist, depot, tour, rows, cols)
         moves = []
         if params.relocate:
-            moves.append(("relocate", _best_relocate(routes, lengths, r, dist, depot, tour, rows, cols)))
+            moves.append(("relocate", _best_relocate(*args)))
         if params.exchange:
-            moves.append(("exchange", _best_exchange(routes, lengths, r, dist, depot, tour, rows, cols)))
+            moves.append(("exchange", _best_exchange(*args)))
         moves = [(m[0], kind, m) for kind, m in moves if m is not None]
         if not moves:
             break

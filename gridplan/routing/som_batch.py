@@ -46,10 +46,13 @@ som_batch = jax.jit(_batch, static_argnames=("m", "params", "mode"))
 
 def cpu_workers() -> int:
     """The CPU cores this process may use (threads of the seed-parallel stages)."""
-    return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count())
+    if hasattr(os, "sched_getaffinity"):
+        return max(1, len(os.sched_getaffinity(0)))
+    return max(1, os.cpu_count() or 1)
 
 
-def som_batch_parallel(keys, prob, *, m: int, params: SOMParams, mode: str, workers: int | None = None):
+def som_batch_parallel(keys, prob, *, m: int, params: SOMParams, mode: str,
+                       workers: int | None = None):
     """:func:`som_batch` on ``workers`` equal slices of ``keys`` run at once (one thread each).
 
     XLA-CPU runs one batched SOM on one core; the seeds are independent, so slices on all
