@@ -56,11 +56,14 @@ def som_batch_parallel(keys, prob, *, m: int, params: SOMParams, mode: str,
     """:func:`som_batch` on ``workers`` equal slices of ``keys`` run at once (one thread each).
 
     XLA-CPU runs one batched SOM on one core; the seeds are independent, so slices on all
-    cores give the same winners. The last slice is filled up with copies of the last key
+    cores give the same winners. ``workers=None``: the CPU cores on the CPU backend, one
+    slice on a GPU. The last slice is filled up with copies of the last key
     (results dropped), so every slice has one shape: one compilation per seed count.
     """
     S = keys.shape[0]
-    workers = min(workers or cpu_workers(), S)
+    if workers is None:     # an accelerator takes the whole batch at once
+        workers = cpu_workers() if jax.default_backend() == "cpu" else 1
+    workers = min(workers, S)
     if workers == 1:
         return som_batch(keys, prob, m=m, params=params, mode=mode)
     size = -(-S // workers)
