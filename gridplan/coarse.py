@@ -33,6 +33,7 @@ import numpy as np
 
 from gridplan.errors import ParamError
 from gridplan.maps import GridMap
+from gridplan.placement._state import WindowGeometry
 from gridplan.workspace import Workspace, distance_to_wall_m
 
 log = logging.getLogger(__name__)
@@ -256,31 +257,13 @@ def check_memory(shape, range_px: float, factor: int, budget_gib: float | None, 
 
 # --- placement on the planning grid, certificate and repair on the map's own -----------------
 
-class _RepairState:
+class _RepairState(WindowGeometry):
     """What ``repair`` reads of a ``CoverState``, without the map-sized coverage of all targets."""
 
     def __init__(self, workspace: Workspace, range_px: float, guards, windows):
-        from gridplan.visibility import VisibilityKernel
-
-        self.workspace = workspace
-        self.free = workspace.grid.free
-        self.targets = workspace.reachable
-        self.cspace = workspace.cspace
-        self.range_px = float(range_px)
-        self.kernel = VisibilityKernel(self.free, self.range_px)
-        self.radius_px = self.kernel.radius_px
+        super().__init__(workspace, range_px)
         self.guards = [(int(r), int(c)) for r, c in guards]
         self.windows = list(windows)
-
-    shape = property(lambda self: self.free.shape)
-
-    def clip(self, rc, radius=None):
-        from gridplan.placement._state import CoverState
-
-        return CoverState.clip(self, rc, radius)
-
-    def cells_in_window(self, rc, window):
-        return np.argwhere(window) + np.asarray(rc, dtype=np.int64) - self.radius_px
 
 
 def place_coarse(cp: CoarsePlan, *, range_m: float, method: str, seed: int, params=None):

@@ -38,8 +38,9 @@ def border_of(mask: np.ndarray, region=None) -> np.ndarray:
     return pad[1:-1, 1:-1] & ~all_in
 
 
-class CoverState:
-    """Guards placed so far on one workspace and range, and what they leave uncovered."""
+class WindowGeometry:
+    """One workspace at one range: its masks, the visibility kernel, and where a guard's
+    window of radius ``radius_px`` lies on the map (what ``repair`` needs of a state)."""
 
     def __init__(self, workspace: Workspace, range_px: float):
         self.workspace = workspace
@@ -49,14 +50,6 @@ class CoverState:
         self.range_px = float(range_px)
         self.kernel = VisibilityKernel(self.free, self.range_px)
         self.radius_px = self.kernel.radius_px
-        self.coverage = Coverage(self.targets, self.radius_px)
-        self.padded_free = pad_free(self.free, self.range_px)
-        self.uncovered = np.array(self.targets, dtype=bool)
-        self.border = border_of(self.uncovered)
-        self.guards: list[tuple[int, int]] = []
-        self.windows: list[np.ndarray] = []
-        self._guard_index: dict[tuple[int, int], int] = {}
-        self.deferred: list[tuple[int, int]] = []
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -74,6 +67,21 @@ class CoverState:
         """Map cells (int (n, 2)) of a window centred on ``rc``."""
         local = np.argwhere(window)
         return local + np.asarray(rc, dtype=np.int64) - self.radius_px
+
+
+class CoverState(WindowGeometry):
+    """Guards placed so far on one workspace and range, and what they leave uncovered."""
+
+    def __init__(self, workspace: Workspace, range_px: float):
+        super().__init__(workspace, range_px)
+        self.coverage = Coverage(self.targets, self.radius_px)
+        self.padded_free = pad_free(self.free, self.range_px)
+        self.uncovered = np.array(self.targets, dtype=bool)
+        self.border = border_of(self.uncovered)
+        self.guards: list[tuple[int, int]] = []
+        self.windows: list[np.ndarray] = []
+        self._guard_index: dict[tuple[int, int], int] = {}
+        self.deferred: list[tuple[int, int]] = []
 
     def cspace_cells_seeing(self, rc, window=None) -> np.ndarray:
         """Configuration-space cells (int (n, 2)) that the kernel says see cell ``rc``
