@@ -68,7 +68,7 @@ first_t0 = time.perf_counter()
 first = gridplan.plan(a["map"], params)
 first_s = time.perf_counter() - first_t0
 second_t0 = time.perf_counter()
-second = gridplan.plan(a["map"], params.__class__(**{**params.__dict__, "seed": a["seed"] + 1}))
+second = gridplan.plan(a["map"], params.replace(seed=a["seed"] + 1))
 second_s = time.perf_counter() - second_t0
 print(json.dumps({"first_s": first_s, "second_s": second_s, "guards": len(second.guards_rc),
                   "longest_m": second.longest_m, "stages": second.timings_s,

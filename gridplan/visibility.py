@@ -60,8 +60,9 @@ def _subtract_window(padded_uncovered, corner_rc, window):
     )
 
 
-def _bucket(n: int) -> int:
-    """Batches are padded to powers of two (at least one 32-bit word) to bound compilations."""
+def padded_batch_size(n: int) -> int:
+    """The size a batch of ``n`` viewpoints is padded to: a power of two (at least one 32-bit
+    word), to bound compilations; the slots past ``n`` are free for other viewpoints."""
     return max(WORD_BITS, 1 << max(0, int(n - 1).bit_length()))
 
 
@@ -127,7 +128,7 @@ class VisibilityKernel:
         H, W = self.shape
         if (vps < 0).any() or (vps[:, 0] >= H).any() or (vps[:, 1] >= W).any():
             raise ParamError(f"viewpoints outside the {H}x{W} map")
-        padded = np.zeros((_bucket(len(vps)), 2), dtype=np.int32)
+        padded = np.zeros((padded_batch_size(len(vps)), 2), dtype=np.int32)
         padded[: len(vps)] = vps
         return jnp.asarray(padded), len(vps)
 

@@ -32,7 +32,7 @@ from gridplan.errors import ParamError
 from gridplan.placement._registry import register
 from gridplan.placement._state import CoverState
 from gridplan.placement.prune import PruneOption
-from gridplan.visibility import _bucket
+from gridplan.visibility import padded_batch_size
 
 log = logging.getLogger(__name__)
 
@@ -48,6 +48,9 @@ class RDSParams(PruneOption):
         super().__post_init__()
         if isinstance(self.k, bool) or not isinstance(self.k, (int, np.integer)) or self.k < 1:
             raise ParamError(f"RDSParams.k must be an integer >= 1, got {self.k!r}")
+
+
+LOOKAHEAD = 32  # border cells with their windows waiting to be the next steps' p
 
 
 def rds_step(state: CoverState, p, rng: np.random.Generator, k: int, *, p_window=None, ahead=None) -> bool:
@@ -69,7 +72,7 @@ def rds_step(state: CoverState, p, rng: np.random.Generator, k: int, *, p_window
     if state.cspace[p[0], p[1]] and not (candidates == p).all(axis=1).any():
         candidates = np.vstack([candidates, p[None]])
     n = len(candidates)
-    slots = _bucket(n) - n
+    slots = padded_batch_size(n) - n
     refill = ahead is not None and len(ahead) + slots <= LOOKAHEAD  # all slots at once: one border scan
     spare = _spare_border_cells(state, rng, slots if refill else 0)
     gains, packed = state.kernel.gains(np.vstack([candidates, spare]), state.coverage)
@@ -82,8 +85,6 @@ def rds_step(state: CoverState, p, rng: np.random.Generator, k: int, *, p_window
         ahead.extend((cell, packed[n + i]) for i, cell in enumerate(spare))
     return True
 
-
-LOOKAHEAD = 32
 
 
 def _spare_border_cells(state: CoverState, rng: np.random.Generator, n: int) -> np.ndarray:
