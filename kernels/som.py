@@ -102,6 +102,7 @@ class SOMProblem(NamedTuple):
 
     xy: jax.Array        # (N, 2) coordinates: the Euclidean space; start directions in graph mode
     dist: jax.Array      # (N, N) shortest-path lengths (graph mode; Euclidean in euclidean mode)
+    dist_to: jax.Array   # (N, N) ``dist.T``: row ``x`` holds every point's distance to ``x``
     guards: jax.Array    # (n_pad,) int32 point indices of the guards (every point but the depot)
     depot: jax.Array     # () int32
     scale: jax.Array     # () largest depot-to-point distance
@@ -161,7 +162,8 @@ def make_problem(xy, dist, *, depot: int, stop_distance=None, stop_fraction: flo
     guards[:n] = [i for i in range(n_points) if i != depot]
     scale = max(float(np.float32(dist_p[depot].max())), 1e-12)
     stop = stop_fraction * np.float32(scale) if stop_distance is None else stop_distance
-    return SOMProblem(jnp.asarray(xy_p), jnp.asarray(dist_p), jnp.asarray(guards), jnp.int32(depot),
+    return SOMProblem(jnp.asarray(xy_p), jnp.asarray(dist_p), jnp.asarray(np.ascontiguousarray(dist_p.T)),
+                      jnp.asarray(guards), jnp.int32(depot),
                       jnp.float32(scale), jnp.float32(stop), jnp.int32(n))
 
 
@@ -244,7 +246,11 @@ class _Graph:
 
     @staticmethod
     def toward(prob, nr, x):
-        d_ax, d_bx = prob.dist[nr.a, x], prob.dist[nr.b, x]
+        if jnp.ndim(x) == 0:      # one point: a contiguous row, not a strided column of dist
+            to_x = prob.dist_to[x]
+            d_ax, d_bx = to_x[nr.a], to_x[nr.b]
+        else:                     # one point per neuron
+            d_ax, d_bx = prob.dist[nr.a, x], prob.dist[nr.b, x]
         da = nr.t * nr.length + d_ax
         db = (1 - nr.t) * nr.length + d_bx
         return da, db, jnp.minimum(da, db), d_ax, d_bx
@@ -316,8 +322,7 @@ def som_winners(key: jax.Array, prob: SOMProblem, *, m: int, params: SOMParams, 
         neurons, length, inhibited, sequence, gain, order, ring_order, ring_rank = carry
         x = prob.guards[order[i]]
         weight = (length / jnp.maximum(jnp.mean(length), 1e-30)) ** params.weight_power
-        toward = space.toward(prob, neurons, x)
-        score = jnp.where(inhibited, jnp.inf, weight[:, None] * toward[2])
+        score = jnp.where(inhibited, jnp.inf, weight[:, None] * space.dist_to(prob, neurons, x))
         # argmin by plain min-reductions (XLA's CPU argmin is ~5x slower): one pass over all
         # neurons gives each ring's minimum; ties go to the ring first in this epoch's random
         # order, then to the lower slot (searched in the winning ring's row only).
@@ -328,11 +333,14 @@ def som_winners(key: jax.Array, prob: SOMProblem, *, m: int, params: SOMParams, 
         # the neighbourhood: ring distance delta <= reach on ring r, as a mask (no scatter)
         diff = jnp.abs(slots - j)
         delta = jnp.minimum(diff, M - diff)
-        moving = (rings[:, None] == r) & (delta <= reach) & (slots < M)
+        # only ring r moves: its row is gathered, moved and written back (the other rings are
+        # not touched by the move's arithmetic)
+        old = jax.tree.map(lambda z: z[r], neurons)
+        moving = (delta <= reach) & (slots < M)
         frac = jnp.where(moving, params.mu * jnp.exp(-(delta**2) / gain**2), 0.0)
-        moved = space.move(prob, neurons, x, frac, toward)
-        neurons = jax.tree.map(lambda new, old: jnp.where(moving, new, old), moved, neurons)
-        ring = jax.tree.map(lambda z: z[r], neurons)
+        moved = space.move(prob, old, x, frac, space.toward(prob, old, x))
+        ring = jax.tree.map(lambda new, o: jnp.where(moving, new, o), moved, old)
+        neurons = jax.tree.map(lambda z, row: jnp.where(rings[:, None] == r, row, z), neurons, ring)
         length = jnp.where(rings == r, _ring_length(space, prob, ring, M), length)
         win = r * M_pad + j
         sequence = jax.lax.dynamic_update_index_in_dim(sequence, win, i, 0)
