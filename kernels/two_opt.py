@@ -35,31 +35,38 @@ def pad_routes(routes, depot: int) -> tuple[np.ndarray, np.ndarray]:
 
 def two_opt_batch(tours: np.ndarray, sizes: np.ndarray, dist: np.ndarray, *, tol: float = 1e-9,
                   max_steps: int = 100_000) -> np.ndarray:
-    """2-opt every padded tour to a local optimum; returns new tours (same layout)."""
+    """2-opt every padded tour to a local optimum; returns new tours (same layout).
+
+    Each tour's ``(K + 2)^2`` block of ``dist`` is gathered once; a move reverses the segment's
+    rows and columns of that block in place (a 2-opt move permutes the tour), so later steps
+    read only the cached blocks, not ``dist``.
+    """
     tours = tours.copy()
     n_edges = tours.shape[1] - 1
     i_idx = np.arange(n_edges)[:, None]
     j_idx = np.arange(n_edges)[None, :]
-    pos = np.arange(tours.shape[1])
     active = np.flatnonzero(sizes >= 3)          # fewer than 3 guards: 2-opt cannot help
+    t = tours[active]
+    sub = dist[t[:, :, None], t[:, None, :]]     # one gather: the tours' sub-matrices
     for _ in range(max_steps):
         if active.size == 0:
             break
-        t = tours[active]
-        sub = dist[t[:, :, None], t[:, None, :]]          # one gather: the tours' sub-matrices
         edge = np.diagonal(sub, offset=1, axis1=1, axis2=2)
         gain = edge[:, :, None] + edge[:, None, :] - sub[:, :-1, :-1] - sub[:, 1:, 1:]
         valid = (j_idx > i_idx + 1) & (j_idx[None] <= sizes[active][:, None, None])
-        gain = np.where(valid, gain, -np.inf)
-        best = gain.reshape(len(active), -1).argmax(axis=1)
-        improving = gain.reshape(len(active), -1)[np.arange(len(active)), best] > tol
+        gain = np.where(valid, gain, -np.inf).reshape(len(active), -1)
+        best = gain.argmax(axis=1)
+        improving = gain[np.arange(len(active)), best] > tol
         if not improving.any():
             break
-        active, best = active[improving], best[improving]
-        i, j = (best // n_edges)[:, None], (best % n_edges)[:, None]
-        inside = (pos > i) & (pos <= j)
-        src = np.where(inside, i + 1 + j - pos, pos)
-        tours[active] = np.take_along_axis(tours[active], src, axis=1)
+        if not improving.all():
+            active, best, sub, t = active[improving], best[improving], sub[improving], t[improving]
+        for b, (i, j) in enumerate(zip(best // n_edges, best % n_edges)):
+            seg = slice(i + 1, j + 1)
+            t[b, seg] = t[b, seg][::-1]
+            sub[b, seg] = sub[b, seg][::-1]
+            sub[b, :, seg] = sub[b, :, seg][:, ::-1]
+        tours[active] = t
     return tours
 
 
