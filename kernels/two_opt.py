@@ -48,19 +48,23 @@ def two_opt_batch(tours: np.ndarray, sizes: np.ndarray, dist: np.ndarray, *, tol
     active = np.flatnonzero(sizes >= 3)          # fewer than 3 guards: 2-opt cannot help
     t = tours[active]
     sub = dist[t[:, :, None], t[:, None, :]]     # one gather: the tours' sub-matrices
+    invalid = ~((j_idx > i_idx + 1) & (j_idx[None] <= sizes[active][:, None, None]))
     for _ in range(max_steps):
         if active.size == 0:
             break
         edge = np.diagonal(sub, offset=1, axis1=1, axis2=2)
-        gain = edge[:, :, None] + edge[:, None, :] - sub[:, :-1, :-1] - sub[:, 1:, 1:]
-        valid = (j_idx > i_idx + 1) & (j_idx[None] <= sizes[active][:, None, None])
-        gain = np.where(valid, gain, -np.inf).reshape(len(active), -1)
+        gain = np.add(edge[:, :, None], edge[:, None, :])     # in place: no temporaries
+        gain -= sub[:, :-1, :-1]
+        gain -= sub[:, 1:, 1:]
+        np.copyto(gain, -np.inf, where=invalid)
+        gain = gain.reshape(len(active), -1)
         best = gain.argmax(axis=1)
         improving = gain[np.arange(len(active)), best] > tol
         if not improving.any():
             break
         if not improving.all():
             active, best, sub, t = active[improving], best[improving], sub[improving], t[improving]
+            invalid = invalid[improving]
         for b, (i, j) in enumerate(zip(best // n_edges, best % n_edges)):
             seg = slice(i + 1, j + 1)
             t[b, seg] = t[b, seg][::-1]
