@@ -6,7 +6,7 @@ import pytest
 
 from gridplan.errors import ParamError
 from gridplan.routing import LocalSearchParams, RoutingParams, solve_minmax
-from gridplan.routing.local_search import minmax_local_search, route_length
+from gridplan.routing.local_search import minmax_local_search, nearest_points, route_length
 
 
 def _dist(xy):
@@ -90,6 +90,66 @@ def test_local_search_balances_two_arms():
     xy = np.array([[0.0, 0.0], [1, 0], [2, 0], [-1, 0], [-2, 0]])
     routes, lengths = minmax_local_search([[1, 2, 3, 4], []], _dist(xy), 0, LocalSearchParams())
     assert sorted(lengths) == [4.0, 4.0]
+
+
+def test_nearest_points_match_a_sort_of_each_row():
+    """Each row: the k nearest other points by distance (ties by index), never the depot."""
+    rng = np.random.default_rng(3)
+    d = _dist(np.round(rng.random((12, 2)) * 4))          # rounded: many equal distances
+    near = nearest_points(d, depot=2, k=4)
+    for i in range(12):
+        if i == 2:
+            continue
+        order = [j for j in np.argsort(d[i], kind="stable") if j not in (i, 2)]
+        assert near[i].tolist() == order[:4]
+    assert nearest_points(d, depot=2, k=None).shape == (12, 10)
+    assert nearest_points(d, depot=2, k=50).shape == (12, 10)
+
+
+def _single_moves(routes, r):
+    """Every relocation and exchange of a guard of route ``r``, as new route lists."""
+    for p, g in enumerate(routes[r]):
+        for s in range(len(routes)):
+            if s == r:
+                continue
+            for q in range(len(routes[s]) + 1):                  # relocate g into s at q
+                new = [list(x) for x in routes]
+                new[r].pop(p)
+                new[s].insert(q, g)
+                yield r, s, new
+            for q in range(len(routes[s])):                      # exchange g with routes[s][q]
+                new = [list(x) for x in routes]
+                new[r][p], new[s][q] = new[s][q], new[r][p]
+                yield r, s, new
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_full_local_search_ends_where_no_single_move_shortens_the_longest_route(seed):
+    """neighbours=None: at the end no relocation or exchange from the longest route makes the
+    longer of the two changed routes shorter than the longest route (checked by brute force)."""
+    rng = np.random.default_rng(seed)
+    d = _dist(rng.random((16, 2)) * 10)
+    start = [list(map(int, c)) for c in np.array_split(rng.permutation(np.arange(1, 16)), 3)]
+    routes, lengths = minmax_local_search(start, d, 0, LocalSearchParams(neighbours=None))
+    assert sorted(g for r in routes for g in r) == list(range(1, 16))
+    assert lengths == [route_length(r, d, 0) for r in routes]
+    r = int(np.argmax(lengths))
+    for r, s, new in _single_moves(routes, r):
+        assert max(route_length(new[r], d, 0), route_length(new[s], d, 0)) >= lengths[r] - 1e-9
+
+
+def test_candidate_lists_only_change_how_far_the_search_looks():
+    """Few neighbours still give valid routes no longer than the start; with every point as a
+    neighbour the search is the full one."""
+    rng = np.random.default_rng(7)
+    d = _dist(rng.random((40, 2)) * 10)
+    start = [list(map(int, c)) for c in np.array_split(rng.permutation(np.arange(1, 40)), 4)]
+    start_longest = max(route_length(r, d, 0) for r in start)
+    full = minmax_local_search(start, d, 0, LocalSearchParams(neighbours=None))
+    assert minmax_local_search(start, d, 0, LocalSearchParams(neighbours=38)) == full
+    few_routes, few = minmax_local_search(start, d, 0, LocalSearchParams(neighbours=3))
+    assert sorted(g for r in few_routes for g in r) == list(range(1, 40))
+    assert max(few) <= start_longest
 
 
 @pytest.mark.parametrize("kwargs, match", [

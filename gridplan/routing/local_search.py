@@ -1,11 +1,16 @@
 """MinMax local search between routes (ours, beyond the paper).
 
 Repeat: take the longest route; find the best relocation of one of its guards into another route
-(at the cheapest position) and the best exchange of one of its guards with a guard of another
-route, scored by the longer of the two changed routes; apply the better one if that is shorter
-than the longest route was, then 2-opt both changed routes. Stop when no move shortens the
-longest route. Each accepted move makes the sorted route lengths lexicographically smaller, so
-the search ends.
+(next to one of its nearest points there) and the best exchange of one of its guards with one of
+its nearest guards in another route, scored by the longer of the two changed routes; apply the
+better one (relocation on a tie) if that is shorter than the longest route was, then 2-opt both
+changed routes. Stop when no move shortens the longest route. Each accepted move makes the sorted
+route lengths lexicographically smaller, so the search ends.
+
+Candidate lists (a granular neighbourhood): a guard is only tried next to, or swapped with, its
+``LocalSearchParams.neighbours`` nearest points (:func:`nearest_points`); an empty route is
+always a candidate. With ``neighbours=None`` every place in every other route is tried. Ties go
+to the lowest route, then the first guard of the longest route, then the first position.
 
 Example::
 
@@ -34,74 +39,120 @@ def _tour(route, depot) -> np.ndarray:
     return np.concatenate([[depot], np.asarray(route, dtype=np.int64), [depot]])
 
 
-def _first_best(worse, column_route):
-    """(value, row, route, column within that route) of the minimum of ``worse``; ties go to
-    the first route, then to the first (row, column) in row-major order -- the order of a
-    loop over routes with one ``argmin`` each and a strict ``<`` between routes."""
-    value = worse.min()
-    s = int(column_route[(worse == value).any(axis=0)].min())
-    cols = np.flatnonzero(column_route == s)
-    p, q = np.unravel_index(worse[:, cols].argmin(), (worse.shape[0], cols.size))
-    return value, p, s, q
+def nearest_points(dist: np.ndarray, depot: int, k: int | None) -> np.ndarray:
+    """``(N, k)``: each point's ``k`` nearest other points, the depot excluded (nearest first,
+    ties by index); ``k=None`` (or ``k >= N - 2``): all of them, in index order.
+
+    >>> d = np.abs(np.subtract.outer([0., 5, 1, 2], [0., 5, 1, 2]))
+    >>> nearest_points(d, depot=0, k=1).ravel().tolist()
+    [2, 3, 3, 2]
+    """
+    N = dist.shape[0]
+    keep = min(N - 2, N - 2 if k is None else int(k))
+    if keep <= 0:
+        return np.zeros((N, 0), np.int64)
+    if k is None or keep == N - 2:
+        order = np.broadcast_to(np.arange(N), (N, N))
+    else:
+        order = np.argsort(dist, axis=1, kind="stable")
+    others = (order != np.arange(N)[:, None]) & (order != depot)
+    others[depot, np.flatnonzero(others[depot])[-1]] = False   # the depot's row (never asked)
+    return order[others].reshape(N, N - 2)[:, :keep]
 
 
-def _best_relocate(routes, lengths, r, dist, depot, tour_r, rows, cols):
-    """(new longer of the two, guard position, target route, insert position) or None.
+class _Positions:
+    """Where each point is: its route, index in that route's list, and tour neighbours.
 
-    All target routes at once, their edges side by side as columns; ``rows``/``cols``:
-    ``dist[tour_r]`` and ``dist[:, tour_r]`` for route ``r``'s tour ``tour_r``."""
-    others = [s for s in range(len(routes)) if s != r]
-    if not others:
+    The depot belongs to no route (``route == -1``)."""
+
+    def __init__(self, routes, n_points: int, depot: int):
+        self.route = np.full(n_points, -1, np.int64)
+        self.index = np.zeros(n_points, np.int64)
+        self.prev = np.full(n_points, depot, np.int64)
+        self.next = np.full(n_points, depot, np.int64)
+        self.depot = depot
+        for s, r in enumerate(routes):
+            self.update(s, r)
+
+    def update(self, s: int, route) -> None:
+        if not route:
+            return
+        tour = _tour(route, self.depot)
+        g = tour[1:-1]
+        self.route[g], self.index[g] = s, np.arange(len(g))
+        self.prev[g], self.next[g] = tour[:-2], tour[2:]
+
+
+def _first_best(worse, route, row, place):
+    """(value, row, route, place) of the smallest ``worse``; ties by (route, row, place)."""
+    value = worse.min(initial=np.inf)
+    if not np.isfinite(value):
         return None
-    tours = [_tour(routes[s], depot) for s in others]
-    u = np.concatenate([t[:-1] for t in tours])
-    v = np.concatenate([t[1:] for t in tours])
-    column_route = np.repeat(others, [len(t) - 1 for t in tours])
+    hit = np.flatnonzero(worse.ravel() == value)
+    s, p, q = route.ravel()[hit], row.ravel()[hit], place.ravel()[hit]
+    first = np.lexsort((q, p, s))[0]
+    return value, int(p[first]), int(s[first]), int(q[first])
+
+
+def _best_relocate(routes, lengths, r, dist, tour_r, pos, nearest):
+    """(new longer of the two, guard position, target route, insert position) or None."""
     prev, g, nxt = tour_r[:-2], tour_r[1:-1], tour_r[2:]
+    w = nearest[g]                                         # (P, k)
+    empty = [s for s in range(len(routes)) if s != r and not routes[s]]
+    depot = np.full((len(g), len(empty)), pos.depot)
+    u = np.concatenate([pos.prev[w], w, depot], axis=1)   # insert before w, after w, into empty
+    v = np.concatenate([w, pos.next[w], depot], axis=1)
+    route = np.concatenate([pos.route[w], pos.route[w], np.broadcast_to(np.array(empty, np.int64), depot.shape)], axis=1)
+    place = np.concatenate([pos.index[w], pos.index[w] + 1, np.zeros_like(depot)], axis=1)
     saving = dist[prev, g] + dist[g, nxt] - dist[prev, nxt]
-    cost = cols[u, 1:-1].T + rows[1:-1][:, v] - dist[u, v][None, :]
-    worse = np.maximum((lengths[r] - saving)[:, None], lengths[column_route] + cost)
-    return _first_best(worse, column_route)
+    gc = g[:, None]
+    cost = dist[u, gc] + dist[gc, v] - dist[u, v]
+    worse = np.maximum((lengths[r] - saving)[:, None], lengths[route] + cost)
+    worse = np.where(route == r, np.inf, worse)
+    rows = np.broadcast_to(np.arange(len(g))[:, None], worse.shape)
+    return _first_best(worse, route, rows, place)
 
 
-def _best_exchange(routes, lengths, r, dist, depot, tour_r, rows, cols):
+def _best_exchange(lengths, r, dist, tour_r, pos, nearest):
     """(new longer of the two, position in r, other route, position there) or None."""
-    others = [s for s in range(len(routes)) if s != r and routes[s]]
-    if not others:
-        return None
-    tours = [_tour(routes[s], depot) for s in others]
-    qp = np.concatenate([t[:-2] for t in tours])
-    h = np.concatenate([t[1:-1] for t in tours])
-    qn = np.concatenate([t[2:] for t in tours])
-    column_route = np.repeat(others, [len(t) - 2 for t in tours])
     prev, g, nxt = tour_r[:-2], tour_r[1:-1], tour_r[2:]
+    h = nearest[g]                                         # (P, k) guards of other routes
+    route = pos.route[h]
+    qp, qn = pos.prev[h], pos.next[h]
     out_r = dist[prev, g] + dist[g, nxt]
     out_s = dist[qp, h] + dist[h, qn]
-    new_r = lengths[r] - out_r[:, None] + rows[:-2][:, h] + cols[h, 2:].T
-    new_s = lengths[column_route] - out_s[None] + cols[qp, 1:-1].T + rows[1:-1][:, qn]
-    return _first_best(np.maximum(new_r, new_s), column_route)
+    gc = g[:, None]
+    new_r = lengths[r] - out_r[:, None] + dist[prev[:, None], h] + dist[h, nxt[:, None]]
+    new_s = lengths[route] - out_s + dist[qp, gc] + dist[gc, qn]
+    worse = np.where(route == r, np.inf, np.maximum(new_r, new_s))
+    rows = np.broadcast_to(np.arange(len(g))[:, None], worse.shape)
+    return _first_best(worse, route, rows, pos.index[h])
 
 
 def minmax_local_search(routes, dist: np.ndarray, depot: int,
-                        params: LocalSearchParams = LocalSearchParams()):
+                        params: LocalSearchParams = LocalSearchParams(), *,
+                        nearest: np.ndarray | None = None):
     """Improve ``routes`` (lists of guards, depot excluded) for the longest route.
 
+    ``nearest``: the candidate lists, ``nearest_points(dist, depot, params.neighbours)``
+    (computed here when not given; pass it to share it between seeds).
     Returns ``(routes, lengths)``: new lists and their closed-tour lengths.
     """
+    if nearest is None:
+        nearest = nearest_points(dist, depot, params.neighbours)
     routes = two_opt_routes([list(r) for r in routes], dist, depot)
     lengths = np.array([route_length(r, dist, depot) for r in routes])
+    pos = _Positions(routes, dist.shape[0], depot)
     for _ in range(params.max_moves):
         r = int(lengths.argmax())
         if not routes[r]:
             break
         tour = _tour(routes[r], depot)
-        rows, cols = dist[tour], dist[:, tour]
-        args = (routes, lengths, r, dist, depot, tour, rows, cols)
         moves = []
         if params.relocate:
-            moves.append(("relocate", _best_relocate(*args)))
+            moves.append(("relocate", _best_relocate(routes, lengths, r, dist, tour, pos, nearest)))
         if params.exchange:
-            moves.append(("exchange", _best_exchange(*args)))
+            moves.append(("exchange", _best_exchange(lengths, r, dist, tour, pos, nearest)))
         moves = [(m[0], kind, m) for kind, m in moves if m is not None]
         if not moves:
             break
@@ -113,6 +164,7 @@ def minmax_local_search(routes, dist: np.ndarray, depot: int,
         else:
             routes[r][p], routes[s][q] = routes[s][q], routes[r][p]
         routes[r], routes[s] = two_opt_routes([routes[r], routes[s]], dist, depot)
-        lengths[r] = route_length(routes[r], dist, depot)
-        lengths[s] = route_length(routes[s], dist, depot)
+        for t in (r, s):
+            lengths[t] = route_length(routes[t], dist, depot)
+            pos.update(t, routes[t])
     return routes, lengths.tolist()

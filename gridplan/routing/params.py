@@ -10,12 +10,18 @@ from gridplan.kernels.som import SOMParams
 class LocalSearchParams:
     """MinMax moves between routes (ours, beyond the paper), each followed by 2-opt.
 
+    ``neighbours``: a guard of the longest route is only tried next to, or swapped with, its
+    ``neighbours`` nearest points (candidate lists, a granular neighbourhood); ``None`` tries
+    every place in every other route. The default 32 found the same improved best-of-64 as
+    ``None`` on 18 mTSPLib, random and map cases (mean ratio 1.0002) and is 4x faster on
+    routes of 240 guards (bench/RESULTS.md, routing third pass).
     ``max_moves`` caps accepted moves per seed; ``tol`` is the least shortening (distance
     units) that counts as an improvement.
     """
 
     relocate: bool = True
     exchange: bool = True
+    neighbours: int | None = 32
     max_moves: int = 10_000
     tol: float = 1e-9
 

@@ -7,7 +7,7 @@ import numpy as np
 
 from gridplan.kernels.two_opt import two_opt_routes
 from gridplan.routing import _validate
-from gridplan.routing.local_search import minmax_local_search, route_length
+from gridplan.routing.local_search import minmax_local_search, nearest_points, route_length
 from gridplan.routing.params import RoutingParams
 from gridplan.routing.result import MinMaxResult, RouteSet
 from gridplan.routing.som_batch import som_routes
@@ -61,7 +61,9 @@ def solve_minmax(points, *, depot: int = 0, m: int, seeds=1, distances=None,
                      seeds=seeds, params=params.som)
     flat = two_opt_routes([r for routes in som for r in routes], dist, depot)
     paper = [flat[k * m:(k + 1) * m] for k in range(len(seeds))]
-    improved = [minmax_local_search(routes, dist, depot, params.local_search)[0] for routes in paper]
+    nearest = nearest_points(dist, depot, params.local_search.neighbours)
+    improved = [minmax_local_search(routes, dist, depot, params.local_search, nearest=nearest)[0]
+                for routes in paper]
     result = MinMaxResult(_best(paper, dist, depot, seeds), _best(improved, dist, depot, seeds),
                           depot, seeds, lower_bound)
     if result.idle_robots:
