@@ -89,6 +89,37 @@ def two_opt_routes(routes, dist: np.ndarray, depot: int, *, tol: float = 1e-9) -
     return out
 
 
+def improves_at(route, edges, dist: np.ndarray, depot: int, *, tol: float = 1e-9) -> bool:
+    """Whether a 2-opt move that removes one of the tour edges at positions ``edges`` (edge ``k``
+    joins nodes ``k`` and ``k + 1`` of the tour depot, route, depot) shortens it by more than
+    ``tol``: ``O(len(route))`` per edge.
+
+    A move's gain depends only on its two edges, so if the tour was 2-opt optimal before the
+    edges at ``edges`` were made, only moves removing one of them can improve it, and when none
+    does, :func:`two_opt_route` would return the route unchanged.
+
+    >>> import numpy as np
+    >>> xy = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], float)
+    >>> d = np.linalg.norm(xy[:, None] - xy[None], axis=-1)
+    >>> improves_at([2, 1, 3], [0, 1], d, depot=0), improves_at([1, 2, 3], [0, 1], d, depot=0)
+    (True, False)
+    """
+    size = len(route)
+    if size < 3:
+        return False
+    t = np.concatenate([[depot], np.asarray(route, dtype=np.int64), [depot]])
+    e = dist[t[:-1], t[1:]]
+    for c in edges:
+        j = np.arange(c + 2, size + 1)          # moves (c, j)
+        i = np.arange(0, max(c - 1, 0))         # moves (i, c)
+        # the same operations in the same order as two_opt_batch's gains
+        if (e[c] + e[j] - dist[t[c], t[j]] - dist[t[c + 1], t[j + 1]] > tol).any():
+            return True
+        if (e[i] + e[c] - dist[t[i], t[c]] - dist[t[i + 1], t[c + 1]] > tol).any():
+            return True
+    return False
+
+
 def two_opt_route(route, dist: np.ndarray, depot: int, *, tol: float = 1e-9) -> list[int]:
     """2-opt one route (a list of guards, depot excluded)."""
     return two_opt_routes([list(route)], dist, depot, tol=tol)[0]

@@ -1,7 +1,7 @@
 """2-opt on closed routes through a fixed depot."""
 import numpy as np
 
-from gridplan.kernels.two_opt import pad_routes, two_opt_batch, two_opt_route, two_opt_routes
+from gridplan.kernels.two_opt import improves_at, pad_routes, two_opt_batch, two_opt_route, two_opt_routes
 from gridplan.routing.local_search import route_length
 
 
@@ -60,3 +60,20 @@ def test_two_opt_many_routes_equal_one_by_one():
     d = _dist(rng.random((30, 2)))
     routes = [rng.permutation(np.arange(1, 30))[:rng.integers(0, 29)].tolist() for _ in range(70)]
     assert two_opt_routes(routes, d, depot=0) == [two_opt_route(r, d, 0) for r in routes]
+
+
+def test_improves_at_tells_whether_two_opt_would_change_a_locally_changed_tour():
+    """A 2-opt optimal tour with one guard inserted: improves_at on the two new edges says
+    exactly whether two_opt_route changes it (only moves removing a new edge can help)."""
+    rng = np.random.default_rng(5)
+    seen = set()
+    for trial in range(60):
+        xy = rng.random((14, 2)) * 10
+        d = np.linalg.norm(xy[:, None] - xy[None], axis=-1)
+        route = two_opt_route(list(rng.permutation(np.arange(1, 13))), d, depot=0)
+        q = int(rng.integers(0, len(route) + 1))
+        changed = route[:q] + [13] + route[q:]
+        says = improves_at(changed, [q, q + 1], d, depot=0)
+        assert says == (two_opt_route(changed, d, 0) != changed)
+        seen.add(says)
+    assert seen == {True, False}

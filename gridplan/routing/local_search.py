@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from gridplan.kernels.two_opt import two_opt_routes
+from gridplan.kernels.two_opt import improves_at, two_opt_routes
 from gridplan.routing.params import LocalSearchParams
 
 
@@ -161,9 +161,14 @@ def minmax_local_search(routes, dist: np.ndarray, depot: int,
             break
         if kind == "relocate":
             routes[s].insert(q, routes[r].pop(p))
+            new_edges = {r: [p], s: [q, q + 1]}
         else:
             routes[r][p], routes[s][q] = routes[s][q], routes[r][p]
-        routes[r], routes[s] = two_opt_routes([routes[r], routes[s]], dist, depot)
+            new_edges = {r: [p, p + 1], s: [q, q + 1]}
+        # both routes were 2-opt optimal: only a move removing a new edge can improve them
+        redo = [t for t in (r, s) if improves_at(routes[t], new_edges[t], dist, depot)]
+        for t, route in zip(redo, two_opt_routes([routes[t] for t in redo], dist, depot)):
+            routes[t] = route
         for t in (r, s):
             lengths[t] = route_length(routes[t], dist, depot)
             pos.update(t, routes[t])
