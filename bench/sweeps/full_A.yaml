@@ -1,0 +1,8 @@
+# The paper's full grid on the project's map A alone: ranges 2-5 m, 2-4 robots, both methods,
+# 20 placements x 20 routings (160 tasks, 9600 routing runs), gridplan's defaults.
+maps: [../../maps/A.yaml]
+ranges_m: [2, 3, 4, 5]
+robots: [2, 3, 4]
+methods: [rds, bp]
+placements: 20
+routings: 20
