@@ -77,6 +77,8 @@ def files(tmp_path_factory):
     f["config_typo"] = d / "config_typo.yaml"
     (d / "config_nested_typo.yaml").write_text("bp:\n  d_bm: 1.0\n")
     f["config_nested_typo"] = d / "config_nested_typo.yaml"
+    (d / "config_neighbours.yaml").write_text("local_search:\n  neighbours: 0\n")
+    f["config_neighbours"] = d / "config_neighbours.yaml"
     (d / "config_not_yaml.yaml").write_text("range_m: [2\n")
     f["config_not_yaml"] = d / "config_not_yaml.yaml"
     return f
@@ -159,6 +161,9 @@ CASES = {
                            _config("config_typo")),
     "unknown nested config key": ([*ROOM, "--config", "{config_nested_typo}"],
                                   ["{config_nested_typo}", "unknown key 'd_bm'"], _config("config_nested_typo")),
+    "local search neighbours 0": ([*ROOM, "--config", "{config_neighbours}"],
+                                  ["{config_neighbours}", "neighbours must be an integer >= 1"],
+                                  _config("config_neighbours")),
     "config not yaml": ([*ROOM, "--config", "{config_not_yaml}"], ["{config_not_yaml}", "not valid YAML"],
                         _config("config_not_yaml")),
     "missing config file": ([*ROOM, "--config", "{missing}"], ["{missing}", "not found"], _config("missing")),

@@ -25,6 +25,16 @@ class LocalSearchParams:
     max_moves: int = 10_000
     tol: float = 1e-9
 
+    def __post_init__(self):
+        def integer(value):
+            return isinstance(value, int) and not isinstance(value, bool)
+        if self.neighbours is not None and not (integer(self.neighbours) and self.neighbours >= 1):
+            raise ValueError(f"neighbours must be an integer >= 1 or null, got {self.neighbours!r}")
+        if not (integer(self.max_moves) and self.max_moves >= 0):
+            raise ValueError(f"max_moves must be an integer >= 0, got {self.max_moves!r}")
+        if isinstance(self.tol, bool) or not isinstance(self.tol, (int, float)) or not self.tol >= 0:
+            raise ValueError(f"tol must be a number >= 0, got {self.tol!r}")
+
 
 @dataclasses.dataclass(frozen=True)
 class RoutingParams:
