@@ -192,3 +192,14 @@ def test_default_params_run():
     a = solve_minmax(xy, m=3, seeds=4)
     b = solve_minmax(xy, m=3, seeds=4, params=RoutingParams())
     assert a.routes == b.routes
+
+
+def test_two_opt_split_over_cores_gives_the_same_tours():
+    """The seed-parallel 2-opt of solve_minmax (slices from threads) == one call."""
+    from gridplan.kernels.two_opt import two_opt_routes
+    from gridplan.routing.solve import _two_opt_on_cores
+
+    rng = np.random.default_rng(11)
+    d = _dist(rng.random((60, 2)) * 10)
+    routes = [list(map(int, rng.permutation(np.arange(1, 60))[:int(rng.integers(0, 20))])) for _ in range(70)]
+    assert _two_opt_on_cores(routes, d, 0) == two_opt_routes(routes, d, 0)
