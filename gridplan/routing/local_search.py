@@ -23,6 +23,8 @@ Example::
 """
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 from gridplan.kernels.two_opt import improves_at, two_opt_routes
@@ -83,50 +85,75 @@ class _Positions:
         self.prev[g], self.next[g] = tour[:-2], tour[2:]
 
 
-def _first_best(worse, route, row, place):
+class _Around(NamedTuple):
+    """The longest route's guards ``g`` (P,) with their tour neighbours and the lengths to them,
+    and each guard's candidates ``w`` (P, k) with their route, index and tour neighbours."""
+
+    prev: np.ndarray
+    g: np.ndarray
+    nxt: np.ndarray
+    d_in: np.ndarray     # dist[prev, g]
+    d_out: np.ndarray    # dist[g, nxt]
+    w: np.ndarray
+    route: np.ndarray
+    index: np.ndarray
+    w_prev: np.ndarray
+    w_next: np.ndarray
+
+
+def _around(tour_r, pos: _Positions, nearest, dist) -> _Around:
+    prev, g, nxt = tour_r[:-2], tour_r[1:-1], tour_r[2:]
+    w = nearest[g]
+    return _Around(prev, g, nxt, dist[prev, g], dist[g, nxt], w, pos.route[w], pos.index[w],
+                   pos.prev[w], pos.next[w])
+
+
+def _first_best(worse, route, place):
     """(value, row, route, place) of the smallest ``worse``; ties by (route, row, place)."""
     value = worse.min(initial=np.inf)
     if not np.isfinite(value):
         return None
     hit = np.flatnonzero(worse.ravel() == value)
-    s, p, q = route.ravel()[hit], row.ravel()[hit], place.ravel()[hit]
-    first = np.lexsort((q, p, s))[0]
-    return value, int(p[first]), int(s[first]), int(q[first])
+    if hit.size > 1:
+        s, q = route.ravel()[hit], place.ravel()[hit]
+        hit = hit[np.lexsort((q, hit // worse.shape[1], s))]
+    first = hit[0]
+    return value, int(first // worse.shape[1]), int(route.ravel()[first]), int(place.ravel()[first])
 
 
-def _best_relocate(routes, lengths, r, dist, tour_r, pos, nearest):
+def _best_relocate(routes, lengths, r, dist, a: _Around, depot: int):
     """(new longer of the two, guard position, target route, insert position) or None."""
-    prev, g, nxt = tour_r[:-2], tour_r[1:-1], tour_r[2:]
-    w = nearest[g]                                         # (P, k)
+    u = [a.w_prev, a.w]                                   # insert before w, after w
+    v = [a.w, a.w_next]
+    route = [a.route, a.route]
+    place = [a.index, a.index + 1]
     empty = [s for s in range(len(routes)) if s != r and not routes[s]]
-    depot = np.full((len(g), len(empty)), pos.depot)
-    u = np.concatenate([pos.prev[w], w, depot], axis=1)   # insert before w, after w, into empty
-    v = np.concatenate([w, pos.next[w], depot], axis=1)
-    route = np.concatenate([pos.route[w], pos.route[w], np.broadcast_to(np.array(empty, np.int64), depot.shape)], axis=1)
-    place = np.concatenate([pos.index[w], pos.index[w] + 1, np.zeros_like(depot)], axis=1)
-    saving = dist[prev, g] + dist[g, nxt] - dist[prev, nxt]
-    gc = g[:, None]
+    if empty:                                             # into an empty route
+        shape = (len(a.g), len(empty))
+        u.append(np.full(shape, depot))
+        v.append(np.full(shape, depot))
+        route.append(np.broadcast_to(np.array(empty, np.int64), shape))
+        place.append(np.zeros(shape, np.int64))
+    u, v, route, place = (np.concatenate(x, axis=1) for x in (u, v, route, place))
+    saving = a.d_in + a.d_out - dist[a.prev, a.nxt]
+    gc = a.g[:, None]
     cost = dist[u, gc] + dist[gc, v] - dist[u, v]
     worse = np.maximum((lengths[r] - saving)[:, None], lengths[route] + cost)
-    worse = np.where(route == r, np.inf, worse)
-    rows = np.broadcast_to(np.arange(len(g))[:, None], worse.shape)
-    return _first_best(worse, route, rows, place)
+    worse[route == r] = np.inf
+    return _first_best(worse, route, place)
 
 
-def _best_exchange(lengths, r, dist, tour_r, pos, nearest):
+def _best_exchange(lengths, r, dist, a: _Around):
     """(new longer of the two, position in r, other route, position there) or None."""
-    prev, g, nxt = tour_r[:-2], tour_r[1:-1], tour_r[2:]
-    h = nearest[g]                                         # (P, k) guards of other routes
-    route = pos.route[h]
-    qp, qn = pos.prev[h], pos.next[h]
-    out_r = dist[prev, g] + dist[g, nxt]
+    h, qp, qn = a.w, a.w_prev, a.w_next                   # candidates: guards of other routes
+    out_r = a.d_in + a.d_out
     out_s = dist[qp, h] + dist[h, qn]
-    gc = g[:, None]
-    new_r = lengths[r] - out_r[:, None] + dist[prev[:, None], h] + dist[h, nxt[:, None]]
-    new_s = lengths[route] - out_s + dist[qp, gc] + dist[gc, qn]
-    worse = np.where(route == r, np.inf, np.maximum(new_r, new_s))
-    rows = np.broadcast_to(np.arange(len(g))[:, None], worse.shape)
-    return _first_best(worse, route, rows, pos.index[h])
+    gc = a.g[:, None]
+    new_r = lengths[r] - out_r[:, None] + dist[a.prev[:, None], h] + dist[h, a.nxt[:, None]]
+    new_s = lengths[a.route] - out_s + dist[qp, gc] + dist[gc, qn]
+    worse = np.maximum(new_r, new_s)
+    worse[a.route == r] = np.inf
+    return _first_best(worse, a.route, a.index)
 
 
 def minmax_local_search(routes, dist: np.ndarray, depot: int,
@@ -147,12 +174,12 @@ def minmax_local_search(routes, dist: np.ndarray, depot: int,
         r = int(lengths.argmax())
         if not routes[r]:
             break
-        tour = _tour(routes[r], depot)
+        around = _around(_tour(routes[r], depot), pos, nearest, dist)
         moves = []
         if params.relocate:
-            moves.append(("relocate", _best_relocate(routes, lengths, r, dist, tour, pos, nearest)))
+            moves.append(("relocate", _best_relocate(routes, lengths, r, dist, around, depot)))
         if params.exchange:
-            moves.append(("exchange", _best_exchange(lengths, r, dist, tour, pos, nearest)))
+            moves.append(("exchange", _best_exchange(lengths, r, dist, around)))
         moves = [(m[0], kind, m) for kind, m in moves if m is not None]
         if not moves:
             break
