@@ -21,7 +21,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from gridplan._los import pad_blocked, segments_free_doubled
+from gridplan.los import pad_blocked, segments_free_doubled
 
 log = logging.getLogger(__name__)
 
@@ -167,7 +167,7 @@ def _check_offsets(padded_flat, g_flat, table, flat_offsets, window_idx) -> np.n
 
 
 # From this window radius on, segments are checked by an exact integer march
-# (``gridplan._los``) instead of the offset table, whose memory grows as R^3 (~0.5 GB at 300).
+# (``gridplan.los``) instead of the offset table, whose memory grows as R^3 (~0.5 GB at 300).
 # For centre-to-centre segments "every point in a closed free cell" (the march) is the same
 # relation as "every cell whose interior the segment crosses is free": such a segment never runs
 # along a grid line, so each point on one is on a line it crosses between two crossed cells.

@@ -111,7 +111,7 @@ class CoarsePlan:
     def anchors(self, fine_rc: np.ndarray, max_radius: int | None = None) -> tuple[np.ndarray, np.ndarray]:
         """For each fine cell, the nearest coarse configuration-space cell whose centre it sees by a
         straight segment free at the fine resolution: (anchors int (n, 2), ok bool (n,))."""
-        from gridplan._los import pad_blocked, segments_free_doubled
+        from gridplan.los import pad_blocked, segments_free_doubled
 
         fine_rc = np.asarray(fine_rc, dtype=np.int64).reshape(-1, 2)
         k, cs = self.factor, self.coarse.cspace

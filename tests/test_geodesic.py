@@ -9,7 +9,7 @@ from hypothesis import given, settings, strategies as st
 from scipy.sparse import csgraph, csr_matrix
 
 from gridplan.errors import GridplanError
-from gridplan._los import (pad_blocked, pad_blocked_cone, segments_free,
+from gridplan.los import (pad_blocked, pad_blocked_cone, segments_free,
                            segments_free_doubled)
 from gridplan.geodesic import distance_matrix
 

@@ -4,7 +4,7 @@ import importlib
 import numpy as np
 import pytest
 
-from gridplan._los import segments_free
+from gridplan.los import segments_free
 from gridplan.certify import certify
 from gridplan.cli import main
 from gridplan.coarse import downsample_all, estimate_memory_bytes, planning_factor

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 from skimage.graph import MCP_Geometric
 
-from gridplan._los import segments_free
+from gridplan.los import segments_free
 
 
 def last_segment_to_nearest_guard(cspace: np.ndarray, p, guards_rc: np.ndarray, radius_px: int):

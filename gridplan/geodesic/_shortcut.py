@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from gridplan._los import segments_free_doubled
+from gridplan.los import segments_free_doubled
 
 
 def mark_paths(flat_pred, n_nodes, roots, rows, dst):

@@ -5,8 +5,8 @@ import numpy as np
 from scipy import sparse
 from scipy.spatial import cKDTree
 
-from gridplan._corners import Corners
-from gridplan._los import segments_free_doubled
+from gridplan.geodesic._corners import Corners
+from gridplan.los import segments_free_doubled
 
 _CHUNK_PAIRS = 1 << 21
 _PRUNE_PASSES = 3

@@ -1,5 +1,11 @@
 """Exact line of sight for many segments at once, in integer arithmetic.
 
+Shared by the stages that need exact sight on the raster: the geodesic graph
+(:mod:`gridplan.geodesic`), the exact certificate (:mod:`gridplan.certify`, which shares no
+code with the JAX kernel), placement's path checks and the coarse planner. Public functions:
+:func:`segments_free` (float cell coordinates) and, for many calls on one map,
+:func:`pad_blocked` / :func:`pad_blocked_cone` once, then :func:`segments_free_doubled`.
+
 Coordinates are *doubled* (row, col) integers so that both cell centres ``(2r+1, 2c+1)`` and
 cell corners (lattice points) ``(2i, 2j)`` are exact. A segment is *free* when every point of
 it lies in a closed free cell: it may cross the interior of free cells only, touch any corner

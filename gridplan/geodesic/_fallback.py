@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 from skimage.graph import MCP_Geometric
 
-from gridplan._los import pad_blocked, segments_free_doubled
+from gridplan.los import pad_blocked, segments_free_doubled
 
 _LOOKAHEAD = 512
 
@@ -12,7 +12,7 @@ _LOOKAHEAD = 512
 def string_pull(skips, cells_rc: np.ndarray) -> np.ndarray:
     """Greedy shortcut of a chain of 8-adjacent free cells: from each kept vertex, jump to the
     farthest of the next ``_LOOKAHEAD`` cells in free line of sight (``skips``: the skip grids
-    of :func:`gridplan._los.pad_blocked`). Returns the kept cell centres (float (k, 2))."""
+    of :func:`gridplan.los.pad_blocked`). Returns the kept cell centres (float (k, 2))."""
     blocked, blocked_t = skips
     c2 = 2 * np.asarray(cells_rc, dtype=np.int64) + 1
     keep = [0]

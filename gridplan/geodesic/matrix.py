@@ -2,7 +2,7 @@
 
 The method: a visibility graph whose nodes are the points and the convex corners of the
 blocked region (lattice points where one of the four cells is blocked, or two diagonal ones),
-with an edge wherever the straight segment is free (:func:`gridplan._los`: it stays in closed
+with an edge wherever the straight segment is free (:mod:`gridplan.los`: it stays in closed
 free cells; touching a corner is allowed) and taut at its corner ends; then Dijkstra from every
 point (``scipy.sparse.csgraph``). Every length is the length of the polyline that ``path``
 returns, and every segment of it is checked exactly, in integer arithmetic.
@@ -15,7 +15,7 @@ on random small maps. Noisy scan maps have tens of thousands of corners (willow-
 nearest corners), so long straight lines become chains of corner hops. Dijkstra from every
 point then runs on a *core* of that graph (``_core_graph``: the nodes on the trees of a few
 spread points and on every point's trees up to ``CORE_LOCAL_PX``; on willow-full-0.05 2.4 k of
-16 k nodes), and each tree is pulled taut from its root (:mod:`gridplan._shortcut`); a pair
+16 k nodes), and each tree is pulled taut from its root (:mod:`gridplan.geodesic._shortcut`); a pair
 keeps the shorter of its two trees' paths. The lengths are upper bounds, measured in
 ``bench/RESULTS.md`` (*Geodesic distances*) against the exact graph (willow-full at 0.1 m) and
 against a 256 px radius (willow-full-0.05; the radius-limited graph sometimes detours through
@@ -42,12 +42,12 @@ import numpy as np
 from scipy import ndimage
 from scipy.sparse import csgraph
 
-from gridplan._corners import find_corners
-from gridplan._fallback import grid_path
-from gridplan._los import pad_blocked_cone
-from gridplan._shortcut import mark_paths, taut_trees
-from gridplan._visgraph import build_graph
 from gridplan.errors import GridplanError, ParamError
+from gridplan.geodesic._corners import find_corners
+from gridplan.geodesic._fallback import grid_path
+from gridplan.geodesic._shortcut import mark_paths, taut_trees
+from gridplan.geodesic._visgraph import build_graph
+from gridplan.los import pad_blocked_cone
 
 log = logging.getLogger(__name__)
 
