@@ -4,6 +4,7 @@
     python bench/geodesic.py --accuracy      # radius-limited graph against the exact one
     python bench/geodesic.py --accuracy --accuracy-maps willow-full-0.05 --accuracy-points 100 \
         --reference-radius 256               # against a 256 px radius (exact is too costly)
+    python bench/geodesic.py --write         # also replace the Geodesic section of bench/RESULTS.md
 
 Maps come from ../shared/maps (free = pixel > 250, the largest 8-connected free component);
 points are random free cells (seed 0). The peer is ``skimage.graph.MCP_Geometric`` (one
@@ -24,6 +25,8 @@ import numpy as np
 from skimage.graph import MCP_Geometric
 
 from gridplan.geodesic import distance_matrix
+
+from _results import Capture, add_write_flag  # noqa: E402  (bench/ helper; the script's folder is on sys.path)
 
 MAPS = Path(__file__).resolve().parents[2] / "shared" / "maps"
 NAMED = {"willow-full-0.05": "ros/willow-full-0.05.pgm", "willow-full-0.1": "ros/willow-full.pgm",
@@ -112,11 +115,14 @@ def main():
                     choices=sorted(NAMED))
     ap.add_argument("--reference-radius", type=float, default=np.inf,
                     help="corner radius of the reference (default: exact, every corner pair)")
+    add_write_flag(ap)
     args = ap.parse_args()
+    out = Capture(args.write)
     if args.accuracy:
         accuracy(args.accuracy_points, args.accuracy_maps, args.reference_radius)
     else:
         timings(args.maps, args.sizes, args.repeats, args.peer_sources)
+    out.done("Geodesic, accuracy" if args.accuracy else "Geodesic")
 
 
 if __name__ == "__main__":

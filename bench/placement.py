@@ -3,7 +3,7 @@ per placement for RDS and BP; a plain greedy set cover over all cspace cells for
 the small maps.
 
     python bench/placement.py [--seeds 20] [--ranges 2 3 4 5] [--maps willow office_a ...]
-                              [--greedy-maps lse_arena room-64-64-8] [--faithful]
+                              [--greedy-maps lse_arena room-64-64-8] [--faithful] [--write]
 
 Time per placement is the median over seeds of ``Placement.total_s`` (method, pruning, exact
 certificate and repair); the first placement of each (map, range) and method is a warm-up that
@@ -31,6 +31,8 @@ from gridplan.placement import BPParams, RDSParams, place
 from gridplan.placement._exact import complete_window, pad_free
 from gridplan.visibility import VisibilityKernel
 from gridplan.workspace import make_workspace
+
+from _results import Capture, add_write_flag  # noqa: E402  (bench/ helper; the script's folder is on sys.path)
 
 SHARED = Path(__file__).resolve().parents[2] / "shared" / "maps"
 PROJECT = Path(__file__).resolve().parents[1] / "maps"
@@ -139,7 +141,9 @@ def main() -> None:
     ap.add_argument("--greedy-maps", nargs="*", default=["lse_arena", "room-64-64-8", "brsu-c069"],
                     choices=sorted(MAPS), help="maps on which the greedy set cover also runs")
     ap.add_argument("--faithful", action="store_true", help="no pruning, BP crumbs by its own rules")
+    add_write_flag(ap)
     args = ap.parse_args()
+    out = Capture(args.write)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s")
     for noisy in ("gridplan", "jax"):
         logging.getLogger(noisy).setLevel(logging.WARNING)
@@ -152,6 +156,7 @@ def main() -> None:
     maps = list(dict.fromkeys(args.maps + list(args.greedy_maps)))
     for name in maps:
         bench_map(name, args.ranges, args.seeds, greedy=name in args.greedy_maps, params=params)
+    out.done("Placement, as published" if args.faithful else "Placement")
 
 
 if __name__ == "__main__":

@@ -16,6 +16,7 @@ ratios (measured / target). The per-stage split comes from ``Plan.timings_s``.
 
     python bench/plan.py                      # the issue's case
     python bench/plan.py --map maps/A.yaml --routings 16 --repeats 1
+    python bench/plan.py --write              # also replace the Plan section of bench/RESULTS.md
 """
 from __future__ import annotations
 
@@ -28,6 +29,8 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+from _results import Capture, add_write_flag  # bench/ helper; the script's folder is on sys.path
 
 ROOT = Path(__file__).resolve().parents[1]
 WILLOW = ROOT.parent / "shared" / "maps" / "ros" / "willow-full-0.05.pgm"
@@ -97,7 +100,9 @@ def main(argv=None) -> None:
     ap.add_argument("--routings", type=int, default=64)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--repeats", type=int, default=3)
+    add_write_flag(ap)
     a = ap.parse_args(argv)
+    out = Capture(a.write)
 
     cold = [time_process(a, "off") for _ in range(a.repeats)]
     time_process(a, None)                       # fill the persistent compilation cache
@@ -119,6 +124,7 @@ def main(argv=None) -> None:
     print(f"second plan in-process, stages: {json.dumps(last['stages'])}")
     print(f"first plan in-process, stages: {json.dumps(last['first_stages'])}")
     print(f"second / first plan in one process: {second / statistics.median(r['first_s'] for r in inproc):.2f}")
+    out.done("Plan")
 
 
 if __name__ == "__main__":

@@ -13,6 +13,7 @@ RSS (``ru_maxrss``). Cases:
 
     python bench/scale.py                       # all cases, table on stdout, JSON in bench/scale.json
     python bench/scale.py --cases office50/full office50/auto --routings 64 --timeout 900
+    python bench/scale.py --write               # also replace the Scale section of bench/RESULTS.md
 
 Stages: map (generate or load + workspace + planning grid), placement (method on the
 planning grid), certificate (exact certificate and repair at the map's resolution),
@@ -32,6 +33,8 @@ import time
 from pathlib import Path
 
 import numpy as np
+
+from _results import Capture, add_write_flag  # bench/ helper; the script's folder is on sys.path
 
 ROOT = Path(__file__).resolve().parents[1]
 HOUSEEXPO = ROOT.parent / "shared" / "maps" / "houseexpo"
@@ -156,10 +159,12 @@ def main(argv=None) -> None:
     ap.add_argument("--routings", type=int, default=64)
     ap.add_argument("--timeout", type=float, default=1200.0, help="seconds per case")
     ap.add_argument("--json", type=Path, default=ROOT / "bench" / "scale.json")
+    add_write_flag(ap)
     args = ap.parse_args(argv)
     if args.worker:
         worker(args.worker, args.routings)
         return
+    out = Capture(args.write)
     rows = []
     previous = json.loads(args.json.read_text()) if args.json.exists() else []
     for name in args.cases or case_names():
@@ -175,6 +180,7 @@ def main(argv=None) -> None:
         g = growth(rows, mode)
         if g:
             print(f"growth exponents vs free area ({mode}): " + ", ".join(f"{k} {v:.2f}" for k, v in g.items()))
+    out.done("Scale")
 
 
 if __name__ == "__main__":

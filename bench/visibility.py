@@ -6,7 +6,7 @@ viewpoint), all measured in this run. Accuracy of every method is measured again
 reference (``gridplan.certify.exact_window``) on a sample of the same viewpoints:
 precision = visible cells claimed that are truly visible, recall = truly visible cells found.
 
-    python bench/visibility.py [--map PATH] [--resolution 0.05] [--repeats 5]
+    python bench/visibility.py [--map PATH] [--resolution 0.05] [--repeats 5] [--write]
 """
 from __future__ import annotations
 
@@ -22,6 +22,8 @@ from gridplan.certify import exact_window
 from gridplan.maps import load_map
 from gridplan.visibility import VisibilityKernel
 from gridplan.workspace import make_workspace
+
+from _results import Capture, add_write_flag  # noqa: E402  (bench/ helper; the script's folder is on sys.path)
 
 warnings.filterwarnings("ignore", category=FutureWarning)
 import tcod  # noqa: E402  (bench extra)
@@ -64,7 +66,9 @@ def main() -> None:
     ap.add_argument("--batches", default="1,256")
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--accuracy-sample", type=int, default=24)
+    add_write_flag(ap)
     args = ap.parse_args()
+    out = Capture(args.write)
 
     grid = load_map(args.map, resolution_m=args.resolution)
     ws = make_workspace(grid)
@@ -90,6 +94,7 @@ def main() -> None:
                 ratio = rates["gridplan JAX kernel"] / rate
                 p, r = acc[name]
                 print(f"| {R} | {B} | {name} | {rate:,.0f} | {ratio:.2f} | {p:.4f} | {r:.4f} |")
+    out.done("Visibility")
 
 
 if __name__ == "__main__":
