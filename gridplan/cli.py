@@ -64,6 +64,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--start", dest="start_xy", type=_number_pair, help="start point X,Y in metres (world frame)")
     p.add_argument("--resolution", dest="resolution_m", type=_number, help="metres per pixel of a bare image or grid (default 0.05)")
     p.add_argument("--method", help="placement method: bp or rds (default bp)")
+    p.add_argument("--coverage", type=_number,
+                   help="fraction of the targets to see, in (0, 1] (default 1; below 1: fewer guards, faster)")
+    _cleanup_flags(p)
     p.add_argument("--robot-radius", dest="robot_radius_m", type=_number, help="robot radius in metres (default 0)")
     p.add_argument("--placements", type=_integer, help="placement seeds (default 1)")
     p.add_argument("--routings", type=_integer, help="routing seeds per placement, batched (default 16)")
@@ -85,6 +88,7 @@ def build_parser() -> argparse.ArgumentParser:
     i.add_argument("--resolution", dest="resolution_m", type=_number)
     i.add_argument("--start", dest="start_xy", type=_number_pair)
     i.add_argument("--robot-radius", dest="robot_radius_m", type=_number, default=0.0)
+    _cleanup_flags(i)
     i.add_argument("--out", help="folder for info.png (default ./gridplan-out/<map name>/)")
 
     s = sub.add_parser("sweep", help="run a grid of maps x ranges x robots x methods x seeds, resumably")
@@ -98,6 +102,19 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("results_dir")
     r.add_argument("--out", help="folder for report.md, report.csv, rl.png (default: the results folder)")
     return parser
+
+
+def _cleanup_flags(p) -> None:
+    p.add_argument("--clean", dest="clean_m", type=_number,
+                   help="scan clean-up: free slivers narrower than this many metres stop being targets "
+                        "(default 0.15; 0 = off)")
+    p.add_argument("--speck", dest="speck_m2", type=_number,
+                   help="scan clean-up: blocked islands smaller than this many square metres stop blocking "
+                        "sight (default 0.05; 0 = off)")
+
+
+def _map_overrides(args) -> dict:
+    return {k: getattr(args, k) for k in ("resolution_m", "clean_m", "speck_m2") if getattr(args, k) is not None}
 
 
 def _formats():
@@ -117,12 +134,12 @@ def _plan_params(args):
     from gridplan.params import PlanParams
 
     base = PlanParams.from_yaml(args.config) if args.config else PlanParams()
-    overrides = {k: getattr(args, k) for k in ("range_m", "robots", "start_xy", "method", "robot_radius_m",
-                                               "placements", "routings", "seed", "cell_m", "memory_budget_gib")
+    overrides = {k: getattr(args, k) for k in ("range_m", "robots", "start_xy", "method", "coverage",
+                                               "robot_radius_m", "placements", "routings", "seed", "cell_m",
+                                               "memory_budget_gib")
                  if getattr(args, k) is not None}
     data = base.to_dict() | overrides
-    if args.resolution_m is not None:
-        data["map"] = data["map"] | {"resolution_m": args.resolution_m}
+    data["map"] = data["map"] | _map_overrides(args)
     return PlanParams.from_dict(data, where="command line")
 
 
@@ -133,9 +150,11 @@ def _summary(plan) -> str:
         f"guards     {len(plan.guards_xy)}",
         *([f"planning   {plan.map_summary['planning']['cell_m']:g} m cells (certificate at the map's resolution)"]
           if plan.map_summary.get("planning", {}).get("factor", 1) > 1 else []),
-        f"coverage   {plan.coverage_fraction:.4f} of {plan.certificate['observable_cells']} observable cells "
-        f"(certified; {plan.certificate['unobservable_cells']} unobservable, "
-        f"{plan.map_summary['unreachable_free_cells']} unreachable)",
+        _coverage_line(plan),
+        f"raw map    {plan.certificate['raw_fraction']:.4f} of {plan.certificate['raw_reachable_cells']} reachable "
+        f"free cells seen (exact, on the uncleaned map)",
+        *([_cleanup_line(plan.map_summary["cleanup"])] if plan.map_summary.get("cleanup", {}).get("clean_m")
+          or plan.map_summary.get("cleanup", {}).get("speck_m2") else []),
         f"longest    {plan.longest_m:.2f} m   (paper SOM+2-opt {plan.longest_paper_m:.2f} m)",
         f"total      {plan.total_m:.2f} m",
         f"lower bnd  {plan.lower_bound_m:.2f} m   gap {plan.gap:.1%}",
@@ -150,6 +169,20 @@ def _summary(plan) -> str:
     if plan.note:
         lines.append(f"note       {plan.note}")
     return "\n".join(lines)
+
+
+def _coverage_line(plan) -> str:
+    cert = plan.certificate
+    of = (f"{cert['observable_cells']} observable target cells" if cert.get("target", 1.0) >= 1.0
+          else f"{cert['reachable_cells']} target cells, target {cert['target']:g}")
+    return (f"coverage   {plan.coverage_fraction:.4f} of {of} (certified; {cert['unobservable_cells']} "
+            f"unobservable, {plan.map_summary['unreachable_free_cells']} unreachable)")
+
+
+def _cleanup_line(report: dict) -> str:
+    return (f"clean-up   {report['dropped_target_cells']} free cells not targets (opening {report['clean_m']:g} m), "
+            f"{report['specks']} specks ({report['speck_cells_transparent']} cells < {report['speck_m2']:g} m^2) "
+            f"transparent")
 
 
 def _cmd_plan(args) -> int:
@@ -180,11 +213,15 @@ def _cmd_info(args) -> int:
 
     from gridplan.maps import load_map
     from gridplan.outputs import atomic_write
-    from gridplan.plot import plot_map
+    from gridplan.params import MapParams, PlanParams
+    from gridplan.plan import map_cleanup
+    from gridplan.plot import DROPPED_RGB, SPECK_RGB, plot_map
     from gridplan.workspace import make_workspace
 
-    grid = load_map(args.map, resolution_m=args.resolution_m)
-    ws = make_workspace(grid, depot_xy=args.start_xy, robot_radius_m=args.robot_radius_m)
+    map_params = MapParams(**_map_overrides(args))
+    grid = load_map(args.map, resolution_m=map_params.resolution_m)
+    cleanup = map_cleanup(grid, PlanParams(map=map_params))
+    ws = make_workspace(grid, depot_xy=args.start_xy, robot_radius_m=args.robot_radius_m, cleanup=cleanup)
     unknown = int(grid.unknown.sum()) if grid.unknown is not None else 0
     n_components = int(label(grid.free, connectivity=2).max())
     H, W = grid.shape
@@ -196,9 +233,23 @@ def _cmd_info(args) -> int:
     print(f"start        ({ws.depot_xy[0]:.2f}, {ws.depot_xy[1]:.2f}) m = cell {tuple(int(v) for v in ws.depot_rc)}"
           f"{'' if args.start_xy else ' (default: farthest from walls in the largest component)'}")
     print(f"reachable    {ws.n_reachable} cells; {ws.n_unreachable_free} free cells unreachable from the start")
+    marks = []
+    if cleanup is None:
+        print("clean-up     off")
+    else:
+        dropped = ws.reachable & ~ws.targets
+        print(f"clean-up     opening {cleanup.clean_m:g} m ({cleanup.clean_px}x{cleanup.clean_px} cells): "
+              f"{ws.n_dropped_targets} reachable free cells ({ws.n_dropped_targets / max(ws.n_reachable, 1):.2%}) "
+              f"would not be targets; {cleanup.n_specks} specks < {cleanup.speck_m2:g} m^2 "
+              f"({cleanup.n_speck_cells} cells) would not block sight")
+        print(f"targets      {ws.n_targets} cells")
+        marks = [(dropped, DROPPED_RGB, f"not targets ({ws.n_dropped_targets} cells)"),
+                 (cleanup.specks, SPECK_RGB, f"transparent specks ({cleanup.n_specks})")]
     fig, ax = plt.subplots(figsize=(10, 10 * H / max(W, 1) + 0.5))
-    plot_map(grid, reachable=ws.reachable, start_xy=ws.depot_xy, ax=ax)
-    ax.set_title(f"{Path(str(grid.source)).name}: reachable area tinted")
+    plot_map(grid, reachable=ws.targets, start_xy=ws.depot_xy, marks=marks, ax=ax)
+    ax.set_title(f"{Path(str(grid.source)).name}: targets tinted" + (", clean-up marked" if marks else ""))
+    if marks:
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, framealpha=0.9)
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=120, bbox_inches="tight")
     plt.close(fig)

@@ -160,9 +160,11 @@ def make_coarse(ws: Workspace, k: int) -> CoarsePlan:
     reachable = _component_of(grid_c.free, depot)
     cspace = _component_of(cspace_all, depot)
     distance = distance_to_wall_m(grid_c)
-    for array in (reachable, cspace, distance):
+    targets, sight = reachable & downsample_all(ws.targets, k), downsample_all(ws.sight_free, k)
+    for array in (reachable, cspace, distance, targets, sight):
         array.setflags(write=False)
-    return CoarsePlan(k, ws, Workspace(grid_c, depot, reachable, cspace, ws.robot_radius_m, distance))
+    # no clean-up of its own: the fine certificate judges the raw map
+    return CoarsePlan(k, ws, Workspace(grid_c, depot, reachable, cspace, ws.robot_radius_m, distance, targets, sight))
 
 
 def _component_of(mask: np.ndarray, rc) -> np.ndarray:
@@ -266,39 +268,31 @@ class _RepairState(WindowGeometry):
         self.windows = list(windows)
 
 
-def place_coarse(cp: CoarsePlan, *, range_m: float, method: str, seed: int, params=None):
+def place_coarse(cp: CoarsePlan, *, range_m: float, method: str, seed: int, params=None, coverage: float = 1.0):
     """Guards placed on the planning grid, mapped to the map's cells, certified exactly and
     repaired there. Returns ``(Placement, anchors_rc)``: the fine placement (guards in the fine
     configuration space) and, per guard, its coarse anchor (``ok`` False where none)."""
-    import time
-
-    from gridplan.certify import certify
     from gridplan.placement import place
-    from gridplan.placement.repair import repair
+    from gridplan.placement._place import certify_and_repair
     from gridplan.placement.result import Placement
 
     fine = cp.fine
-    coarse_pl = place(cp.coarse, range_m=range_m, method=method, seed=seed, params=params)
+    coarse_pl = place(cp.coarse, range_m=range_m, method=method, seed=seed, params=params, coverage=coverage)
     phase_s = {f"plan_{k}": v for k, v in coarse_pl.phase_s.items()}
-    start = time.perf_counter()
     range_px = min(float(range_m) / fine.grid.resolution_m, coarse_pl.range_px * cp.factor)
     guards = cp.to_fine(coarse_pl.guards_rc)
     repair_state = _RepairState(fine, range_px, guards, [])
     windows = repair_state.kernel.windows(guards) if len(guards) else None
-    cert = certify(fine.grid.free, fine.reachable, guards, range_px, claimed_windows=windows)
+    repair_state.windows = list(windows) if windows is not None else []
     del windows
-    phase_s["certify"] = time.perf_counter() - start
-    start = time.perf_counter()
     rng = np.random.default_rng([seed, 1])
     k = getattr(coarse_pl.params, "k", 50)
-    unobservable = repair(repair_state, cert.unseen_rc, rng, k)
-    phase_s["repair"] = time.perf_counter() - start
-    all_guards = np.array(repair_state.guards, dtype=np.int64).reshape(-1, 2)
-    n_repair = len(all_guards) - len(guards)
-    n_observable = cert.n_targets - len(unobservable)
-    n_seen = cert.n_seen + len(cert.unseen_rc) - len(unobservable)
-    log.info("planning cell %g m: %d guards; the fine certificate found %d unseen cells, repair added %d guards",
-             cp.cell_m, len(guards), len(cert.unseen_rc), n_repair)
+    done = certify_and_repair(repair_state, fine, range_px, rng, k, coverage)
+    phase_s.update(done.phase_s)
+    all_guards = done.guards_rc
+    n_repair = done.n_repair
+    log.info("planning cell %g m: %d guards; the fine certificate and repair added %d guards",
+             cp.cell_m, len(guards), n_repair)
     anchors = np.vstack([np.asarray(coarse_pl.guards_rc, np.int64).reshape(-1, 2),
                          np.zeros((n_repair, 2), np.int64)])
     ok = np.ones(len(all_guards), dtype=bool)
@@ -307,9 +301,9 @@ def place_coarse(cp: CoarsePlan, *, range_m: float, method: str, seed: int, para
     placement = Placement(
         guards_rc=all_guards,
         guards_xy=fine.grid.cell_to_world(all_guards).reshape(-1, 2),
-        coverage_fraction=1.0 if n_observable == 0 else n_seen / n_observable,
-        n_targets=cert.n_targets,
-        unobservable_rc=unobservable,
+        coverage_fraction=done.fraction,
+        n_targets=done.n_targets,
+        unobservable_rc=done.unobservable_rc,
         n_unreachable=fine.n_unreachable_free,
         method=coarse_pl.method,
         params=coarse_pl.params,
@@ -319,5 +313,9 @@ def place_coarse(cp: CoarsePlan, *, range_m: float, method: str, seed: int, para
         n_repair_guards=coarse_pl.n_repair_guards + n_repair,
         n_pruned_guards=coarse_pl.n_pruned_guards,
         phase_s=phase_s,
+        coverage_target=coarse_pl.coverage_target,
+        raw_fraction=done.raw_fraction,
+        n_raw_targets=fine.n_reachable,
+        raw_unseen_rc=done.raw_unseen_rc,
     )
     return placement, anchors, ok

@@ -16,8 +16,10 @@ from pathlib import Path
 
 import yaml
 
+from gridplan.cleanup import DEFAULT_CLEAN_M, DEFAULT_SPECK_M2, check_clean_m, check_speck_m2
 from gridplan.errors import ParamError
 from gridplan.kernels.som import SOMParams
+from gridplan.placement._place import check_coverage
 from gridplan.placement._registry import get_method
 from gridplan.placement.bp import BPParams
 from gridplan.placement.rds import RDSParams
@@ -27,10 +29,20 @@ from gridplan.routing.params import LocalSearchParams
 @dataclasses.dataclass(frozen=True)
 class MapParams:
     """How to read the map: ``resolution_m`` for a bare image or grid (a YAML's own value
-    wins unless given), ``free_threshold`` (0-255 grey) for bare images."""
+    wins unless given), ``free_threshold`` (0-255 grey) for bare images; and how to clean it
+    (``gridplan.cleanup``, ours): ``clean_m`` the side of the opening of the free space (free
+    slivers narrower stop being targets), ``speck_m2`` the area below which blocked islands
+    stop blocking sight; 0 turns each off (``clean_m: 0, speck_m2: 0``: the raw map, as
+    published)."""
 
     resolution_m: float | None = None
     free_threshold: float | None = None
+    clean_m: float = DEFAULT_CLEAN_M
+    speck_m2: float = DEFAULT_SPECK_M2
+
+    def __post_init__(self):
+        check_clean_m(self.clean_m)
+        check_speck_m2(self.speck_m2)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -40,6 +52,9 @@ class PlanParams:
     ``start_xy``: the depot in the map's world frame (metres); None picks the default depot
     (``gridplan.workspace``). ``placements`` x ``routings`` runs: placement seeds ``seed + i``,
     routing seeds ``seed + j`` (each placement's routings are one batched call).
+
+    ``coverage``: the fraction of the targets to see, 0 < coverage <= 1 (below 1, ours: the
+    approximate but fast plan; ``gridplan.placement.place``).
 
     ``cell_m``: planning resolution, a multiple of the map's (placement and routes on that grid,
     the certificate and its repair at the map's own; ``gridplan.coarse``); None: the map's own,
@@ -52,6 +67,7 @@ class PlanParams:
     start_xy: tuple[float, float] | None = None
     robot_radius_m: float = 0.0
     method: str = "bp"
+    coverage: float = 1.0
     placements: int = 1
     routings: int = 16
     seed: int = 0
@@ -82,6 +98,7 @@ class PlanParams:
             _check_count("max_cells", self.max_cells)
         if self.memory_budget_gib is not None:
             _check_number("memory_budget_gib", self.memory_budget_gib, positive=True)
+        check_coverage(self.coverage)
         get_method(self.method)  # the registry names the known methods
 
     @property

@@ -18,6 +18,7 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from gridplan._version import __version__
+from gridplan.cleanup import CleanMap, clean_map
 from gridplan.coarse import (CoarseGeodesic, CoarsePlan, check_memory, coarse_distances, make_coarse, place_coarse,
                              planning_factor)
 from gridplan.errors import GridplanError
@@ -74,6 +75,7 @@ class Plan:
     note: str = ""
     version: str = __version__
     grid: GridMap | None = dataclasses.field(default=None, repr=False)
+    raw_unseen_rc: np.ndarray | None = dataclasses.field(default=None, repr=False)
 
     @property
     def longest_m(self) -> float:
@@ -152,7 +154,16 @@ def _map_summary(grid: GridMap, ws: Workspace, n_unobservable: int) -> dict:
         "unreachable_free_cells": int(ws.n_unreachable_free),
         "unobservable_cells": int(n_unobservable),
         "cspace_cells": int(ws.cspace.sum()),
+        "cleanup": cleanup_summary(ws),
     }
+
+
+def cleanup_summary(ws: Workspace) -> dict:
+    """What the clean-up changed (plan.json ``map.cleanup``): its settings, the reachable free
+    cells left out of the targets, the specks made transparent."""
+    report = ws.cleanup.report() if ws.cleanup is not None else {"clean_m": 0.0, "speck_m2": 0.0, "specks": 0,
+                                                                 "speck_cells_transparent": 0}
+    return report | {"dropped_target_cells": int(ws.n_dropped_targets)}
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -177,7 +188,16 @@ def prepare(map_or_path, params: PlanParams) -> tuple[GridMap, Workspace]:
     factor = planning_factor(grid.shape, grid.resolution_m, params.cell_m, params.max_cells)
     check_memory(grid.shape, min(params.range_m / grid.resolution_m, float(np.hypot(*grid.shape))), factor,
                  params.memory_budget_gib, str(grid.source))
-    return grid, make_workspace(grid, depot_xy=params.start_xy, robot_radius_m=params.robot_radius_m)
+    return grid, make_workspace(grid, depot_xy=params.start_xy, robot_radius_m=params.robot_radius_m,
+                                cleanup=map_cleanup(grid, params))
+
+
+def map_cleanup(grid: GridMap, params: PlanParams) -> CleanMap | None:
+    """The clean-up of ``params.map`` on ``grid`` (``gridplan.cleanup``), or None when both
+    operations are off."""
+    if params.map.clean_m == 0 and params.map.speck_m2 == 0:
+        return None
+    return clean_map(grid.free, grid.resolution_m, clean_m=params.map.clean_m, speck_m2=params.map.speck_m2)
 
 
 def planning_grid(ws: Workspace, params: PlanParams) -> CoarsePlan | None:
@@ -195,10 +215,11 @@ def place_guards(ws: Workspace, params: PlanParams, seed: int, planning: CoarseP
     geo = None
     if planning is None:
         placement = place(ws, range_m=params.range_m, method=params.method, seed=seed,
-                          params=params.placement_params)
+                          params=params.placement_params, coverage=params.coverage)
     else:
         placement, anchors, ok = place_coarse(planning, range_m=params.range_m, method=params.method,
-                                              seed=seed, params=params.placement_params)
+                                              seed=seed, params=params.placement_params,
+                                              coverage=params.coverage)
     t1 = time.perf_counter()
     points_rc = np.vstack([np.asarray(ws.depot_rc)[None], placement.guards_rc])
     if planning is not None:
@@ -267,11 +288,16 @@ def plan(map_or_path=None, params: PlanParams | None = None, *, progress: bool =
     timings["total_s"] = time.perf_counter() - start
     certificate = {
         "fraction": float(placement.coverage_fraction),
+        "target": float(placement.coverage_target),
         "observable_cells": int(placement.n_observable),
         "unobservable_cells": int(placement.n_unobservable),
         "reachable_cells": int(placement.n_targets),
+        "raw_fraction": float(placement.raw_fraction),
+        "raw_reachable_cells": int(placement.n_raw_targets),
+        "raw_unseen_cells": int(len(placement.raw_unseen_rc)),
         "method": "exact centre-to-centre segment test (gridplan.certify)",
         "resolution_m": float(grid.resolution_m),
+        "range_px": float(placement.range_px),
     }
     summary = _map_summary(grid, ws, placement.n_unobservable)
     coarse_routes = isinstance(placed.geodesic, CoarseGeodesic)
@@ -299,4 +325,5 @@ def plan(map_or_path=None, params: PlanParams | None = None, *, progress: bool =
         runs=tuple(runs),
         note=result.note,
         grid=grid,
+        raw_unseen_rc=placement.raw_unseen_rc,
     )

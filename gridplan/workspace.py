@@ -17,6 +17,7 @@ from numbers import Real
 import cv2
 import numpy as np
 
+from gridplan.cleanup import CleanMap
 from gridplan.errors import MapError, ParamError
 from gridplan.maps import GridMap
 
@@ -27,9 +28,14 @@ log = logging.getLogger(__name__)
 class Workspace:
     """What planning may use on a map; arrays are read-only bool/float (H, W).
 
-    reachable: free cells of the depot's 8-connected free component (the targets to see).
+    reachable: free cells of the depot's 8-connected free component on the raw map.
     cspace: reachable cells with `distance_to_wall_m >= robot_radius_m`, restricted to the
     depot's 8-connected component of them (where guards and routes may go).
+    targets: the cells to see: `reachable` itself, or with a clean-up (`gridplan.cleanup`)
+    the depot's 8-connected component of the cleaned target cells (the one nearest to the
+    depot when the opening took the depot's own cell).
+    sight_free: cells that do not block sight: the raw free cells, plus the clean-up's
+    transparent specks. cleanup: the `CleanMap` used, or None.
     distance_to_wall_m: distance from each cell centre to the centre of the nearest blocked
     cell, in metres (0 on blocked cells; cells outside the map count as blocked). A robot
     disk on a cell of `cspace` may overlap a wall cell by up to half a cell: add
@@ -42,6 +48,15 @@ class Workspace:
     cspace: np.ndarray
     robot_radius_m: float
     distance_to_wall_m: np.ndarray
+    targets: np.ndarray | None = None
+    sight_free: np.ndarray | None = None
+    cleanup: CleanMap | None = None
+
+    def __post_init__(self):
+        if self.targets is None:
+            object.__setattr__(self, "targets", self.reachable)
+        if self.sight_free is None:
+            object.__setattr__(self, "sight_free", self.grid.free)
 
     @property
     def depot_xy(self) -> tuple[float, float]:
@@ -52,6 +67,15 @@ class Workspace:
     @property
     def n_reachable(self) -> int:
         return int(np.count_nonzero(self.reachable))
+
+    @property
+    def n_targets(self) -> int:
+        return int(np.count_nonzero(self.targets))
+
+    @property
+    def n_dropped_targets(self) -> int:
+        """Reachable free cells that the clean-up took out of the targets."""
+        return self.n_reachable - self.n_targets
 
     @property
     def n_cspace(self) -> int:
@@ -79,7 +103,7 @@ def distance_to_wall_m(grid: GridMap) -> np.ndarray:
     return distance_px * np.float32(grid.resolution_m)
 
 
-def make_workspace(grid: GridMap, depot_xy=None, robot_radius_m: float = 0.0) -> Workspace:
+def make_workspace(grid: GridMap, depot_xy=None, robot_radius_m: float = 0.0, cleanup: CleanMap | None = None) -> Workspace:
     """The workspace of `grid` for a robot of radius `robot_radius_m` starting at `depot_xy`.
 
     `depot_xy` (x, y) in metres, world frame; the depot is the cell holding it. When None,
@@ -87,6 +111,8 @@ def make_workspace(grid: GridMap, depot_xy=None, robot_radius_m: float = 0.0) ->
     8-connected component of the configuration space (free cells at least `robot_radius_m`
     from the nearest blocked cell); ties go to the first cell in row-major order.
     Free cells outside the depot's component are counted (`n_unreachable_free`) and logged.
+    `cleanup` (from `gridplan.cleanup.clean_map` of `grid.free`) sets the targets and what
+    blocks sight; the reachable cells and the configuration space stay those of the raw map.
 
     Raises ParamError for a bad radius or a depot outside the map, in a wall or where the
     robot does not fit; MapError when the robot fits nowhere on the map.
@@ -107,9 +133,15 @@ def make_workspace(grid: GridMap, depot_xy=None, robot_radius_m: float = 0.0) ->
         depot_rc = _depot_cell(grid, depot_xy, fits, clearance_m, radius_m)
     reachable = _component_of(grid.free, depot_rc)
     cspace = _component_of(fits & reachable, depot_rc)
+    targets = sight = None
+    if cleanup is not None:
+        if cleanup.target_free.shape != grid.shape:
+            raise ParamError(f"{grid.source}: the clean-up is of a {cleanup.target_free.shape} map, not {grid.shape}")
+        targets, sight = _cleaned_targets(cleanup.target_free & reachable, depot_rc), cleanup.sight_free
+        targets.setflags(write=False)
     for array in (reachable, cspace, clearance_m):
         array.setflags(write=False)
-    workspace = Workspace(grid, depot_rc, reachable, cspace, radius_m, clearance_m)
+    workspace = Workspace(grid, depot_rc, reachable, cspace, radius_m, clearance_m, targets, sight, cleanup)
     if workspace.n_unreachable_free:
         log.warning(
             "%s: %d free cells are not reachable from the depot %s and are left out",
@@ -153,6 +185,16 @@ def _default_depot(fits: np.ndarray, clearance_m: np.ndarray) -> tuple[int, int]
     score = np.where(labels == largest, clearance_m, -1.0)
     r, c = np.unravel_index(int(np.argmax(score)), score.shape)
     return int(r), int(c)
+
+
+def _cleaned_targets(target_free: np.ndarray, depot_rc: tuple[int, int]) -> np.ndarray:
+    """The 8-connected component of `target_free` holding the depot, or nearest to it."""
+    if not target_free.any():
+        return target_free.copy()
+    if not target_free[depot_rc]:
+        cells = np.argwhere(target_free)
+        depot_rc = tuple(cells[int(np.argmin(((cells - np.asarray(depot_rc)) ** 2).sum(axis=1)))])
+    return _component_of(target_free, depot_rc)
 
 
 def _component_of(mask: np.ndarray, rc: tuple[int, int]) -> np.ndarray:

@@ -1,6 +1,7 @@
 """``place``: validate, run a registered method, certify exactly, repair."""
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import time
@@ -13,7 +14,7 @@ from gridplan.errors import ParamError
 from gridplan.maps import GridMap
 from gridplan.placement._registry import get_method
 from gridplan.placement._state import CoverState
-from gridplan.placement.prune import prune_redundant
+from gridplan.placement.prune import prune_redundant, select_for_target
 from gridplan.placement.repair import repair
 from gridplan.placement.result import Placement
 from gridplan.workspace import Workspace, make_workspace
@@ -21,7 +22,8 @@ from gridplan.workspace import Workspace, make_workspace
 log = logging.getLogger(__name__)
 
 
-def place(grid_or_workspace, *, range_m, method, seed, depot=None, robot_radius_m=None, params=None) -> Placement:
+def place(grid_or_workspace, *, range_m, method, seed, depot=None, robot_radius_m=None, params=None,
+          coverage: float = 1.0) -> Placement:
     """Guards (sensing locations) that together see every observable reachable cell.
 
     ``grid_or_workspace``: a ``GridMap`` (then ``depot`` (x, y) metres and ``robot_radius_m``
@@ -34,6 +36,11 @@ def place(grid_or_workspace, *, range_m, method, seed, depot=None, robot_radius_
     (``gridplan.certify``) is computed and anything it finds unseen is repaired by exact RDS
     steps, so the result sees 100 % of the observable targets.
 
+    ``coverage`` < 1 *(ours)*: the fewest of the method's guards whose claims hold that fraction
+    of the targets are kept (``prune.select_for_target``, instead of the pruning), and the
+    repair fills up to that fraction only. The result also holds ``raw_fraction``: what the
+    guards see exactly of the raw map (specks blocking, every reachable free cell a target).
+
     >>> free = np.ones((6, 10), bool); free[:, 5] = False; free[2, 5] = True   # two rooms, a door
     >>> p = place(GridMap.from_array(free, resolution_m=1.0), range_m=4.0, method="rds", seed=1)
     >>> p.coverage_fraction, bool(p.n_guards >= 2)
@@ -41,6 +48,7 @@ def place(grid_or_workspace, *, range_m, method, seed, depot=None, robot_radius_
     """
     impl = get_method(method)
     params = _params(impl, params)
+    coverage = check_coverage(coverage)
     seed = _seed(seed)
     start = time.perf_counter()
     workspace = _workspace(grid_or_workspace, depot, robot_radius_m)
@@ -53,43 +61,102 @@ def place(grid_or_workspace, *, range_m, method, seed, depot=None, robot_radius_
     rng = np.random.default_rng(seed)
     phase_s.update(impl.run(state, params, rng))
     n_pruned = 0
-    if params.prune:
+    if coverage < 1.0:
+        start = time.perf_counter()
+        n_pruned = select_for_target(state, rng, math.ceil(coverage * workspace.n_targets - 1e-9))
+        phase_s["select"] = time.perf_counter() - start
+    elif params.prune:
         start = time.perf_counter()
         n_pruned = prune_redundant(state, rng)
         phase_s["prune"] = time.perf_counter() - start
 
-    start = time.perf_counter()
-    guards = np.array(state.guards, dtype=np.int64).reshape(-1, 2)
-    cert = certify(grid.free, workspace.reachable, guards, range_px, claimed_windows=state.windows)
-    phase_s["certify"] = time.perf_counter() - start
-
-    start = time.perf_counter()
-    n_before = len(state.guards)
-    unobservable = repair(state, cert.unseen_rc, rng, params.k)
-    phase_s["repair"] = time.perf_counter() - start
-    n_repair = len(state.guards) - n_before
-    n_observable = cert.n_targets - len(unobservable)
-    n_seen = cert.n_seen + len(cert.unseen_rc) - len(unobservable)
-    if n_repair or len(cert.unseen_rc):
-        log.info("%s: certificate found %d unseen cells; repair added %d guards, %d unobservable",
-                 method, len(cert.unseen_rc), n_repair, len(unobservable))
-    guards = np.array(state.guards, dtype=np.int64).reshape(-1, 2)
+    done = certify_and_repair(state, workspace, range_px, rng, params.k, coverage)
+    phase_s.update(done.phase_s)
     return Placement(
-        guards_rc=guards,
-        guards_xy=grid.cell_to_world(guards).reshape(-1, 2),
-        coverage_fraction=1.0 if n_observable == 0 else n_seen / n_observable,
-        n_targets=cert.n_targets,
-        unobservable_rc=unobservable,
+        guards_rc=done.guards_rc,
+        guards_xy=grid.cell_to_world(done.guards_rc).reshape(-1, 2),
+        coverage_fraction=done.fraction,
+        n_targets=done.n_targets,
+        unobservable_rc=done.unobservable_rc,
         n_unreachable=workspace.n_unreachable_free,
         method=impl.name,
         params=params,
         range_m=float(range_m),
         range_px=range_px,
         seed=seed,
-        n_repair_guards=n_repair,
+        n_repair_guards=done.n_repair,
         n_pruned_guards=n_pruned,
         phase_s=phase_s,
+        coverage_target=coverage,
+        raw_fraction=done.raw_fraction,
+        n_raw_targets=workspace.n_reachable,
+        raw_unseen_rc=done.raw_unseen_rc,
     )
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Certified:
+    """The outcome of ``certify_and_repair``: final guards and what the exact test says."""
+
+    guards_rc: np.ndarray
+    n_targets: int
+    n_seen: int
+    unobservable_rc: np.ndarray
+    n_repair: int
+    raw_fraction: float
+    raw_unseen_rc: np.ndarray
+    phase_s: dict
+
+    @property
+    def fraction(self) -> float:
+        """Seen over observable targets when everything observable is seen (a full cover),
+        else seen over all targets (a coverage target below 1)."""
+        n_left = self.n_targets - self.n_seen - len(self.unobservable_rc)
+        denominator = self.n_targets if n_left else self.n_targets - len(self.unobservable_rc)
+        return 1.0 if denominator == 0 else self.n_seen / denominator
+
+
+def certify_and_repair(state, workspace: Workspace, range_px: float, rng: np.random.Generator, k: int,
+                       coverage: float = 1.0) -> Certified:
+    """Certify the guards of ``state`` exactly on ``workspace``, repair up to ``coverage`` of
+    the targets, and certify the result on the raw map (specks blocking, every reachable cell a
+    target): ``raw_fraction``. ``state``: a ``WindowGeometry`` with ``guards`` and ``windows``
+    (claims, tried first by the certificate; may be empty)."""
+    phase_s = {}
+    start = time.perf_counter()
+    guards = np.array(state.guards, dtype=np.int64).reshape(-1, 2)
+    claims = state.windows if len(state.windows) == len(guards) and len(guards) else None
+    cert = certify(workspace.sight_free, workspace.targets, guards, range_px, claimed_windows=claims)
+    phase_s["certify"] = time.perf_counter() - start
+
+    start = time.perf_counter()
+    n_before = len(state.guards)
+    allowed = cert.n_targets - math.ceil(coverage * cert.n_targets - 1e-9)
+    unobservable, left = repair(state, cert.unseen_rc, rng, k, allowed_unseen=allowed)
+    phase_s["repair"] = time.perf_counter() - start
+    n_repair = len(state.guards) - n_before
+    if n_repair or len(cert.unseen_rc):
+        log.info("certificate found %d unseen cells; repair added %d guards, %d unobservable, %d left",
+                 len(cert.unseen_rc), n_repair, len(unobservable), len(left))
+    guards = np.array(state.guards, dtype=np.int64).reshape(-1, 2)
+    n_seen = cert.n_targets - len(unobservable) - len(left)
+    if workspace.cleanup is None:
+        raw_unseen = np.vstack([unobservable, left])
+        raw_fraction = 1.0 if cert.n_targets == 0 else n_seen / cert.n_targets
+    else:
+        start = time.perf_counter()
+        claims = state.windows if len(state.windows) == len(guards) and len(guards) else None
+        raw = certify(workspace.grid.free, workspace.reachable, guards, range_px, claimed_windows=claims)
+        raw_unseen, raw_fraction = raw.unseen_rc, raw.fraction
+        phase_s["raw_certify"] = time.perf_counter() - start
+    return Certified(guards, cert.n_targets, n_seen, unobservable, n_repair, float(raw_fraction), raw_unseen, phase_s)
+
+
+def check_coverage(value) -> float:
+    """A coverage target as a float; ParamError unless 0 < value <= 1."""
+    if isinstance(value, bool) or not isinstance(value, Real) or not math.isfinite(value) or not 0 < value <= 1:
+        raise ParamError(f"coverage must be a number in (0, 1], got {value!r}")
+    return float(value)
 
 
 def _params(impl, params):

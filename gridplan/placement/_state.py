@@ -44,8 +44,8 @@ class WindowGeometry:
 
     def __init__(self, workspace: Workspace, range_px: float):
         self.workspace = workspace
-        self.free = workspace.grid.free
-        self.targets = workspace.reachable
+        self.free = workspace.sight_free
+        self.targets = workspace.targets
         self.cspace = workspace.cspace
         self.range_px = float(range_px)
         self.kernel = VisibilityKernel(self.free, self.range_px)

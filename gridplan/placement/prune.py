@@ -65,3 +65,52 @@ def prune_redundant(state: CoverState, rng: np.random.Generator) -> int:
             keep[i] = False
     state.keep_guards(np.flatnonzero(keep))
     return int(n - keep.sum())
+
+
+def select_for_target(state: CoverState, rng: np.random.Generator, n_needed: int) -> int:
+    """Keep the fewest guards, greedily, whose claims hold ``n_needed`` target cells *(ours,
+    for a coverage target below 1)*; returns how many were dropped.
+
+    A lazy greedy max-coverage over the guards' claims (ties in a seeded order) until
+    ``n_needed`` cells are claimed, then, smallest first, drop a kept guard whose claimed cells
+    that no other kept guard claims fit in the surplus (redundant ones always). The claims are subsets of the exact
+    windows, so the exact certificate sees at least ``n_needed`` cells afterwards.
+    """
+    import heapq
+
+    n = len(state.guards)
+    claims = [_claims(state, i) for i in range(n)]
+    rank = rng.permutation(n)
+    heap = [(-int(np.count_nonzero(c)), int(rank[i]), i) for i, (_, c) in enumerate(claims)]
+    heapq.heapify(heap)
+    covered = np.zeros(state.shape, dtype=bool)
+    n_covered, kept = 0, []
+    while heap and n_covered < n_needed:
+        _, r, i = heapq.heappop(heap)
+        ms, claim = claims[i]
+        gain = int(np.count_nonzero(claim & ~covered[ms]))
+        if heap and gain < -heap[0][0]:  # stale: score again later
+            heapq.heappush(heap, (-gain, r, i))
+            continue
+        if gain == 0:
+            break
+        covered[ms] |= claim
+        n_covered += gain
+        kept.append(i)
+    count = np.zeros(state.shape, dtype=np.int32)
+    for i in kept:
+        ms, claim = claims[i]
+        count[ms] += claim
+    surplus = n_covered - n_needed
+    keep = set(kept)
+    while keep:
+        unique = {i: int(np.count_nonzero(claims[i][1] & (count[claims[i][0]] == 1))) for i in keep}
+        i = min(unique, key=lambda j: (unique[j], rank[j]))
+        if unique[i] > surplus:
+            break
+        ms, claim = claims[i]
+        count[ms] -= claim
+        surplus -= unique[i]
+        keep.discard(i)
+    state.keep_guards(sorted(keep))
+    return n - len(keep)

@@ -11,7 +11,7 @@ unseen set, the best becomes a guard, and what it sees exactly is removed.
 >>> from gridplan.workspace import make_workspace
 >>> from gridplan.placement._state import CoverState
 >>> st = CoverState(make_workspace(GridMap.from_array(np.ones((3, 5), bool), resolution_m=1.0)), 9.0)
->>> unobservable = repair(st, np.array([[0, 0], [2, 4]]), np.random.default_rng(0), k=5)
+>>> unobservable, _ = repair(st, np.array([[0, 0], [2, 4]]), np.random.default_rng(0), k=5)
 >>> len(st.guards), len(unobservable)
 (1, 0)
 """
@@ -29,9 +29,13 @@ from gridplan.visibility import Coverage
 log = logging.getLogger(__name__)
 
 
-def repair(state: CoverState, unseen_rc: np.ndarray, rng: np.random.Generator, k: int) -> np.ndarray:
-    """Add guards to ``state`` until every cell of ``unseen_rc`` is seen exactly; returns the
-    cells no configuration-space cell sees (int (u, 2)), which are left unseen."""
+def repair(state: CoverState, unseen_rc: np.ndarray, rng: np.random.Generator, k: int,
+           allowed_unseen: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Add guards to ``state`` until every cell of ``unseen_rc`` is seen exactly (or, with
+    ``allowed_unseen``, until at most that many are left, for a coverage target below 1).
+
+    Returns ``(unobservable_rc, left_rc)``: the cells found that no configuration-space cell
+    sees, and the cells left unseen under ``allowed_unseen`` (int (u, 2) each)."""
     unseen = np.zeros(state.shape, dtype=bool)
     unseen[tuple(np.asarray(unseen_rc, dtype=np.int64).reshape(-1, 2).T)] = True
     coverage = Coverage(unseen, state.radius_px)
@@ -39,7 +43,8 @@ def repair(state: CoverState, unseen_rc: np.ndarray, rng: np.random.Generator, k
     centre_only = np.zeros((2 * R + 1, 2 * R + 1), dtype=bool)
     centre_only[R, R] = True
     unobservable = []
-    while (p := random_cell(unseen, rng)) is not None:
+    n_left = int(np.count_nonzero(unseen))
+    while n_left > allowed_unseen and (p := random_cell(unseen, rng)) is not None:
         ms, ws = state.clip(p)
         sees_p = np.zeros_like(centre_only)
         sees_p[ws] = exact_window(state.free, p, state.range_px)[ws] & state.cspace[ms]
@@ -47,6 +52,7 @@ def repair(state: CoverState, unseen_rc: np.ndarray, rng: np.random.Generator, k
         if len(cells) == 0:
             unobservable.append(p)
             unseen[p[0], p[1]] = False
+            n_left -= 1
             coverage.subtract(p, centre_only)
             continue
         candidates = cells[rng.choice(len(cells), size=min(k, len(cells)), replace=False)]
@@ -54,10 +60,11 @@ def repair(state: CoverState, unseen_rc: np.ndarray, rng: np.random.Generator, k
         guard = candidates[int(np.argmax(gains))]
         window = exact_window(state.free, guard, state.range_px)
         gms, gws = state.clip(guard)
+        n_left -= int(np.count_nonzero(unseen[gms] & window[gws]))
         unseen[gms] &= ~window[gws]
         coverage.subtract(guard, window)
         state.guards.append((int(guard[0]), int(guard[1])))
         state.windows.append(window)
     if unobservable:
         log.info("repair: %d unobservable target cells", len(unobservable))
-    return np.array(unobservable, dtype=np.int64).reshape(-1, 2)
+    return np.array(unobservable, dtype=np.int64).reshape(-1, 2), np.argwhere(unseen)

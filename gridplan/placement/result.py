@@ -20,6 +20,10 @@ class Placement:
     phase_s: seconds per phase, in order (e.g. setup, rds, prune, certify, repair).
     n_repair_guards: guards added by the repair step (already counted in guards_rc).
     n_pruned_guards: guards the method placed that pruning dropped (not in guards_rc).
+    coverage_target: the fraction of the targets asked for (below 1: ``coverage_fraction`` is
+    then the fraction of all targets seen, at least the target). raw_fraction: the exact
+    fraction of the raw map's reachable free cells seen on the raw map (specks blocking),
+    n_raw_targets of them; raw_unseen_rc: int (v, 2) those cells unseen.
     """
 
     guards_rc: np.ndarray
@@ -36,6 +40,10 @@ class Placement:
     n_repair_guards: int = 0
     n_pruned_guards: int = 0
     phase_s: dict = field(default_factory=dict)
+    coverage_target: float = 1.0
+    raw_fraction: float = 1.0
+    n_raw_targets: int = 0
+    raw_unseen_rc: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), np.int64))
 
     @property
     def n_guards(self) -> int:
