@@ -57,8 +57,9 @@ def test_routes_visit_every_point_once_from_the_depot(m):
     _check_routes(res, 20, m, 5, _dist(xy))
     assert res.seeds == (3, 1, 4, 6) and res.best_seed in res.seeds
     assert res.per_seed_longest.shape == (4,)
-    assert res.longest == pytest.approx(res.per_seed_longest.min())
-    assert res.lower_bound == pytest.approx(2 * _dist(xy)[5].max())
+    assert res.longest <= res.per_seed_longest.min() + 1e-9     # polished / route-first
+    assert res.lower_bound >= 2 * _dist(xy)[5].max() - 1e-9
+    assert res.lower_bound_kind in ("farthest", "held_karp")
 
 
 def test_distances_matrix_is_used_for_lengths():

@@ -37,11 +37,40 @@ class LocalSearchParams:
 
 
 @dataclasses.dataclass(frozen=True)
+class RouteFirstParams:
+    """The route-first constructor and the final polishing (ours, beyond the paper).
+
+    ``enabled``: build one tour through all points (greedy edges, 2-opt + Or-opt with
+    ``neighbours`` nearest points, then ``kicks_per_point * n`` iterated-local-search kicks of
+    segments up to ``window`` points, PRNG ``seed``), split it optimally into ``m`` routes, and
+    keep it when it beats the SOM's best (longest, then total). ``polish_seeds``: how many of
+    the best SOM seeds (after the MinMax moves) also get the final Or-opt + MinMax rounds and
+    the tidy-up; ``tidy``: shorten the other routes without making the longest longer.
+    """
+
+    enabled: bool = True
+    neighbours: int = 10
+    kicks_per_point: int = 20
+    window: int = 50
+    seed: int = 0
+    polish_seeds: int = 1
+    tidy: bool = True
+
+    def __post_init__(self):
+        for name in ("neighbours", "kicks_per_point", "window", "seed", "polish_seeds"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < (1 if name == "window" else 0):
+                raise ValueError(f"{name} must be an integer >= {1 if name == 'window' else 0}, got {v!r}")
+
+
+@dataclasses.dataclass(frozen=True)
 class RoutingParams:
-    """All routing parameters: the SOM (paper) and the local search (improved)."""
+    """All routing parameters: the SOM (paper), the local search and the route-first
+    constructor with the final polishing (improved)."""
 
     som: SOMParams = SOMParams()
     local_search: LocalSearchParams = LocalSearchParams()
+    route_first: RouteFirstParams = RouteFirstParams()
 
 
-__all__ = ["LocalSearchParams", "RoutingParams", "SOMParams"]
+__all__ = ["LocalSearchParams", "RouteFirstParams", "RoutingParams", "SOMParams"]

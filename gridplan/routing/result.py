@@ -29,8 +29,16 @@ class RouteSet:
 class MinMaxResult:
     """Routes of ``m`` robots from one depot; ``.routes`` etc. are the improved pipeline's.
 
-    ``paper``: SOM + 2-opt (the paper's method); ``improved``: plus MinMax moves between routes.
-    ``lower_bound = max_i 2 * dist(depot, i)``. ``idle_robots``: robots with an empty route.
+    ``paper``: SOM + 2-opt (the paper's method), every seed; ``improved``: the best of (a) every
+    seed's SOM routes plus MinMax moves between routes, the best ``polish_seeds`` of them
+    polished further (Or-opt rounds, tidy-up), and (b) the route-first routes (one tour split
+    optimally, polished the same way); ``improved.per_seed_longest`` / ``per_seed_total`` are
+    (a) before the polishing, so a seed's figures do not depend on the batch; ``improved.routes``
+    may be shorter than all of them. ``constructor``: ``"som"`` or ``"route_first"``, whichever
+    gave ``improved.routes``. ``lower_bound``: the larger of twice the farthest point from the
+    depot and a Lagrangian (Held-Karp style) bound (``gridplan.kernels.tsp.minmax_lower_bound``);
+    ``lower_bound_kind`` says which (``"farthest"`` or ``"held_karp"``). ``idle_robots``:
+    robots with an empty route.
     """
 
     paper: RouteSet
@@ -39,6 +47,9 @@ class MinMaxResult:
     seeds: tuple[int, ...]
     lower_bound: float
     note: str = ""
+    lower_bound_kind: str = "farthest"
+    constructor: str = "som"
+    route_first_longest: float | None = None
 
     @property
     def routes(self) -> tuple[tuple[int, ...], ...]:

@@ -1,6 +1,7 @@
 """``solve_minmax``: MinMax multiple-TSP routes (SOM + 2-opt, then MinMax local search)."""
 from __future__ import annotations
 
+import dataclasses
 import logging
 from concurrent.futures import ThreadPoolExecutor
 
@@ -11,7 +12,9 @@ from gridplan.routing import _validate
 from gridplan.routing.local_search import minmax_local_search, nearest_points, route_length
 from gridplan.routing.params import RoutingParams
 from gridplan.routing.result import MinMaxResult, RouteSet
+from gridplan.routing.route_first import polish, route_first_routes, tidy
 from gridplan.routing.som_batch import cpu_workers, som_routes
+from gridplan.kernels.tsp import minmax_lower_bound
 
 log = logging.getLogger(__name__)
 
@@ -22,6 +25,36 @@ def _best(routes_per_seed, dist, depot, seeds) -> RouteSet:
     b = int(longest.argmin())
     return RouteSet(tuple(tuple(int(g) for g in r) for r in routes_per_seed[b]), lengths[b],
                     longest, seeds[b], lengths.sum(axis=1))
+
+
+def _lengths(routes, dist, depot) -> np.ndarray:
+    return np.array([route_length(r, dist, depot) for r in routes])
+
+
+def _key(routes, dist, depot, tol=1e-9):
+    """Lexicographic order of route sets: longest (to ``tol``), then total."""
+    lengths = _lengths(routes, dist, depot)
+    return float(lengths.max(initial=0.0)), float(lengths.sum())
+
+
+def _better(a, b, tol=1e-9) -> bool:
+    return a[0] < b[0] - tol or (a[0] <= b[0] + tol and a[1] < b[1] - tol)
+
+
+def lower_bound(dist: np.ndarray, depot: int, m: int, *, upper: float | None = None,
+                iters: int | None = None) -> tuple[float, str]:
+    """``(bound, kind)``: the larger of twice the farthest point (``"farthest"``) and the
+    Lagrangian forest bound (``"held_karp"``; :func:`gridplan.kernels.tsp.minmax_lower_bound`,
+    valid on any matrix). ``iters`` defaults to ``clip(3e8 / n**2, 60, 300)`` subgradient steps
+    (the dense spanning tree costs ``n**2`` each)."""
+    n = dist.shape[0]
+    far = float(2 * np.delete(dist[depot], depot).max(initial=0.0))
+    if n <= 2:
+        return far, "farthest"
+    if iters is None:
+        iters = int(np.clip(3e8 / n**2, 60, 300))
+    hk = minmax_lower_bound(dist, depot, m, upper=upper, iters=iters)
+    return (hk, "held_karp") if hk > far else (far, "farthest")
 
 
 def _two_opt_on_cores(routes, dist, depot) -> list[list[int]]:
@@ -63,13 +96,13 @@ def solve_minmax(points, *, depot: int = 0, m: int, seeds=1, distances=None,
     else:
         dist = _validate.check_distances(distances, n, depot)
     guards = [i for i in range(n) if i != depot]
-    lower_bound = float(2 * dist[depot, guards].max(initial=0.0))
+    far = float(2 * dist[depot, guards].max(initial=0.0))
 
     if len(guards) <= m:    # one guard per robot meets the lower bound: optimal
         note = f"{len(guards)} guards for {m} robots: {m - len(guards)} robots stay at the depot"
         routes = [[g] for g in guards] + [[] for _ in range(m - len(guards))]
         best = _best([routes] * len(seeds), dist, depot, seeds)
-        return MinMaxResult(best, best, depot, seeds, lower_bound, note if m > len(guards) else "")
+        return MinMaxResult(best, best, depot, seeds, far, note if m > len(guards) else "")
 
     som = som_routes(xy, distances if distances is None else dist, depot=depot, m=m,
                      seeds=seeds, params=params.som)
@@ -78,11 +111,36 @@ def solve_minmax(points, *, depot: int = 0, m: int, seeds=1, distances=None,
     nearest = nearest_points(dist, depot, params.local_search.neighbours)
     improved = [minmax_local_search(routes, dist, depot, params.local_search, nearest=nearest)[0]
                 for routes in paper]
-    result = MinMaxResult(_best(paper, dist, depot, seeds), _best(improved, dist, depot, seeds),
-                          depot, seeds, lower_bound)
+    paper_set, improved_set = _best(paper, dist, depot, seeds), _best(improved, dist, depot, seeds)
+    rf = params.route_first
+    final, constructor, best_key, rf_longest = improved_set.routes, "som", None, None
+    if rf.enabled or rf.polish_seeds:
+        ls, near_t = params.local_search, nearest_points(dist, depot, 16)
+
+        def finish(routes):
+            routes = polish(routes, dist, depot, ls, nearest)
+            return tidy(routes, dist, depot, near_t) if rf.tidy else routes
+
+        keys = [_key(r, dist, depot) for r in improved]
+        order = sorted(range(len(seeds)), key=lambda k: (keys[k], k))
+        candidates = [(finish(improved[k]), "som") for k in order[:rf.polish_seeds]]
+        if rf.enabled:
+            built = finish(route_first_routes(dist, depot, m, rf))
+            rf_longest = float(_lengths(built, dist, depot).max())
+            candidates.append((built, "route_first"))
+        best_key = _key(final, dist, depot)
+        for routes, label in candidates:
+            key = _key(routes, dist, depot)
+            if _better(key, best_key):
+                final, constructor, best_key = tuple(tuple(int(g) for g in r) for r in routes), label, key
+        lengths = _lengths(final, dist, depot)
+        improved_set = RouteSet(tuple(tuple(int(g) for g in r) for r in final), lengths,
+                                improved_set.per_seed_longest, improved_set.best_seed,
+                                improved_set.per_seed_total)
+    bound, kind = lower_bound(dist, depot, m, upper=improved_set.longest)
+    result = MinMaxResult(paper_set, improved_set, depot, seeds, bound, "", kind, constructor, rf_longest)
     if result.idle_robots:
-        result = MinMaxResult(result.paper, result.improved, depot, seeds, lower_bound,
-                              f"{result.idle_robots} of {m} robots stay at the depot")
-    log.info("solve_minmax: n=%d m=%d seeds=%d paper %.4g improved %.4g (lower bound %.4g)",
-             n, m, len(seeds), result.paper.longest, result.longest, lower_bound)
+        result = dataclasses.replace(result, note=f"{result.idle_robots} of {m} robots stay at the depot")
+    log.info("solve_minmax: n=%d m=%d seeds=%d paper %.4g improved %.4g (%s; lower bound %.4g, %s)",
+             n, m, len(seeds), result.paper.longest, result.longest, constructor, bound, kind)
     return result

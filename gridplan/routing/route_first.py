@@ -1,0 +1,121 @@
+"""Route-first constructor, polishing and tidying of MinMax routes (ours, beyond the paper).
+
+- :func:`route_first_routes`: one short tour through every point (``gridplan.kernels.tsp``:
+  greedy edges, 2-opt + Or-opt with neighbour lists, iterated local search), split optimally
+  into ``m`` closed routes from the depot.
+- :func:`polish`: alternate Or-opt + 2-opt of every route and the MinMax moves between routes
+  (:func:`~gridplan.routing.local_search.minmax_local_search`) until the longest route and the
+  total stop shrinking.
+- :func:`tidy`: once the longest route cannot shrink, move guards between routes while that
+  shortens the total and no route gets longer than the longest was (lexicographic: longest,
+  then total), each changed route re-optimised.
+
+Example::
+
+    >>> import numpy as np
+    >>> xy = np.random.default_rng(0).uniform(0, 10, (30, 2))
+    >>> d = np.linalg.norm(xy[:, None] - xy[None], axis=-1)
+    >>> routes = route_first_routes(d, 0, 3)
+    >>> sorted(g for r in routes for g in r) == list(range(1, 30))
+    True
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from gridplan.kernels import tsp
+from gridplan.routing.local_search import minmax_local_search, route_length
+from gridplan.routing.params import LocalSearchParams, RouteFirstParams
+
+
+def route_first_routes(dist: np.ndarray, depot: int, m: int,
+                       params: RouteFirstParams = RouteFirstParams()) -> list[list[int]]:
+    """A tour through all points split optimally into ``m`` closed routes (deterministic)."""
+    N = dist.shape[0]
+    nbrs = tsp.neighbours(dist, params.neighbours)
+    tour = tsp.tsp_tour(dist, nbrs, seed=params.seed, kicks=params.kicks_per_point * N,
+                        window=params.window)
+    return tsp.split_tour(tour, dist, depot, m)
+
+
+def _score(routes, dist, depot):
+    lengths = [route_length(r, dist, depot) for r in routes]
+    return max(lengths), sum(lengths)
+
+
+def polish(routes, dist: np.ndarray, depot: int, ls: LocalSearchParams, nearest, *,
+           rounds: int = 6, tol: float = 1e-9) -> list[list[int]]:
+    """Or-opt + 2-opt each route, MinMax moves, again while (longest, total) improves."""
+    routes = [list(r) for r in routes]
+    best = _score(routes, dist, depot)
+    for _ in range(rounds):
+        cand = [tsp.improve_route(r, dist, depot) for r in routes]
+        cand, _ = minmax_local_search(cand, dist, depot, ls, nearest=nearest)
+        score = _score(cand, dist, depot)
+        if score[0] < best[0] - tol or (score[0] <= best[0] + tol and score[1] < best[1] - tol):
+            routes, best = cand, score
+        else:
+            break
+    return routes
+
+
+def tidy(routes, dist: np.ndarray, depot: int, nearest, *, max_moves: int = 100_000,
+         tol: float = 1e-9) -> list[list[int]]:
+    """Relocate guards between routes while the total shrinks and no route exceeds the
+    longest (the longest may only shrink). Best move first; ties by guard index."""
+    routes = [list(r) for r in routes]
+    N = dist.shape[0]
+    lengths = np.array([route_length(r, dist, depot) for r in routes])
+    cap = float(lengths.max(initial=0.0)) + tol
+    for _ in range(max_moves):
+        route_of = np.full(N, -1, np.int64)
+        prev = np.full(N, depot, np.int64)
+        nxt = np.full(N, depot, np.int64)
+        for s, r in enumerate(routes):
+            if r:
+                t = np.asarray([depot, *r, depot], np.int64)
+                route_of[t[1:-1]] = s
+                prev[t[1:-1]], nxt[t[1:-1]] = t[:-2], t[2:]
+        g = np.flatnonzero(route_of >= 0)
+        if g.size == 0:
+            break
+        saving = dist[prev[g], g] + dist[g, nxt[g]] - dist[prev[g], nxt[g]]
+        w = nearest[g]                                        # (P, k) candidates
+        wr = route_of[w]
+        best_gain, best = tol, None
+        gc = g[:, None]
+        for u, v in ((prev[w], w), (w, nxt[w])):              # insert between u and v
+            cost = dist[u, gc] + dist[gc, v] - dist[u, v]
+            ok = (wr >= 0) & (wr != route_of[g][:, None])
+            ok &= lengths[np.maximum(wr, 0)] + cost <= cap
+            gain = np.where(ok, saving[:, None] - cost, -np.inf)
+            k = int(gain.argmax())
+            if gain.flat[k] > best_gain:
+                best_gain = float(gain.flat[k])
+                p, q = divmod(k, gain.shape[1])
+                best = (int(g[p]), int(u[p, q]), int(v[p, q]), int(wr[p, q]))
+        # empty routes: a guard alone costs 2 d(depot, g)
+        empty = [s for s, r in enumerate(routes) if not r]
+        if empty:
+            cost = 2 * dist[depot, g]
+            gain = np.where(cost <= cap, saving - cost, -np.inf)
+            k = int(gain.argmax())
+            if gain[k] > best_gain:
+                best = (int(g[k]), depot, depot, empty[0])
+        if best is None:
+            break
+        gi, u, v, t = best
+        s = int(route_of[gi])
+        routes[s].remove(gi)
+        if not routes[t]:
+            routes[t] = [gi]
+        elif u == depot:                                      # before the first guard
+            routes[t].insert(0, gi)
+        elif v == depot:                                      # after the last guard
+            routes[t].append(gi)
+        else:
+            routes[t].insert(routes[t].index(v), gi)
+        for x in (s, t):
+            routes[x] = tsp.improve_route(routes[x], dist, depot)
+            lengths[x] = route_length(routes[x], dist, depot)
+    return routes
