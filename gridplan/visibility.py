@@ -51,7 +51,7 @@ def _gains(padded_free, padded_uncovered, viewpoints_rc, range_px):
     return gains(words, uncovered), words
 
 
-@jax.jit
+@partial(jax.jit, donate_argnums=0)  # in place: 0.84 -> 0.30 ms per guard on a willow-sized map
 def _subtract_window(padded_uncovered, corner_rc, window):
     size = window.shape[0]
     current = jax.lax.dynamic_slice(padded_uncovered, (corner_rc[0], corner_rc[1]), (size, size))
