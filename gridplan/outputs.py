@@ -5,11 +5,19 @@ run leaves no half-written file.
 
 plan.json schema ``gridplan.plan/1`` (lengths in metres, coordinates in the map's world frame):
 ``schema, version, map{source, width_px, height_px, resolution_m, origin, free_cells,
-reachable_cells, unreachable_free_cells, unobservable_cells, cspace_cells}, start{x, y},
+reachable_cells, unreachable_free_cells, unobservable_cells, cspace_cells, planning{...},
+cleanup{clean_m, speck_m2, clean_px, speck_cells, dropped_free_cells, specks,
+speck_cells_transparent, dropped_target_cells}}, start{x, y},
 guards[{index, x, y, row, col}], robots[{robot, guards, length_m, path[[x, y], ...]}],
-longest_m, total_m, lower_bound_m, gap, longest_paper_m, certificate{fraction,
-observable_cells, unobservable_cells, reachable_cells, method}, seeds, params, timings_s,
+longest_m, total_m, lower_bound_m, gap, longest_paper_m, certificate{fraction, target,
+observable_cells, unobservable_cells, reachable_cells (the targets), raw_fraction,
+raw_reachable_cells, raw_unseen_cells, method, resolution_m, range_px}, seeds, params, timings_s,
 runs[{placement_seed, routing_seed, guards, longest_paper_m, longest_m}], note``.
+
+``certificate.fraction`` is of the targets (the cleaned map's; of the observable ones when
+``target`` is 1); ``raw_fraction`` is what the guards see exactly of the raw map's reachable
+free cells with every blocked cell blocking; ``map.cleanup.dropped_target_cells`` counts the
+reachable free cells that are not targets.
 """
 from __future__ import annotations
 

@@ -167,8 +167,7 @@ def _map_entry(entry, sweep_path: Path) -> MapEntry:
 def _workspace(entry: MapEntry, robot_radius_m: float, params_key: str):
     from gridplan.plan import prepare
 
-    params = PlanParams.from_dict({**json.loads(params_key), "start_xy": entry.start_xy,
-                                   "map": {"resolution_m": entry.resolution_m}})
+    params = PlanParams.from_dict({**json.loads(params_key), "start_xy": entry.start_xy})
     return prepare(entry.path, params)[1]
 
 
@@ -179,10 +178,12 @@ def run_task(task: Task) -> list[dict]:
 
     enable_compilation_cache()
 
-    base = {k: v for k, v in task.plan.items() if k not in ("start_xy", "map")}
+    # the plan's map section (clean_m, speck_m2: 0 runs the methods on the raw map) with the
+    # map entry's own resolution
+    base = {k: v for k, v in task.plan.items() if k != "start_xy"}
+    base["map"] = {**(task.plan.get("map") or {}), "resolution_m": task.map.resolution_m}
     params = PlanParams.from_dict({**base, "range_m": task.range_m, "method": task.method,
-                                   "start_xy": task.map.start_xy,
-                                   "map": {"resolution_m": task.map.resolution_m}})
+                                   "start_xy": task.map.start_xy})
     ws = _workspace(task.map, params.robot_radius_m, json.dumps(base, sort_keys=True))
     placed = place_guards(ws, params, task.placement_seed)
     rows = []
