@@ -7,8 +7,10 @@ all ``(i, j)`` pairs of every still-improving tour at once and applies each tour
 
 Tours of different lengths share one padded ``(B, K + 2)`` array: tour ``b`` holds its depot,
 ``sizes[b]`` guards, then the depot repeated. A tour's result does not depend on the other tours
-of its batch, so :func:`two_opt_routes` runs batches of :data:`TOURS_PER_BATCH`. NumPy (a JAX
-version was not written or measured).
+of its batch. :func:`two_opt_batch` is the NumPy reference; :func:`two_opt_routes` runs
+:func:`two_opt_tour_compiled`, the same best-improvement steps compiled with numba (same
+gains in the same float order, same tie-breaking, so the same tours), one route at a time:
+measured 8.2 s -> see bench/RESULTS.md for 64 x 4 SOM routes of 250 guards.
 
 Example::
 
@@ -20,6 +22,7 @@ Example::
 """
 from __future__ import annotations
 
+import numba as nb
 import numpy as np
 
 
@@ -79,13 +82,59 @@ TOURS_PER_BATCH = 32
 routes of 300 points: 0.86 s CPU in batches of 32 against 1.85 s all at once)."""
 
 
+@nb.njit(cache=True, nogil=True)
+def two_opt_tour_compiled(t, size, dist, tol, max_steps):
+    """Best-improvement 2-opt of one tour ``t`` (depot, ``size`` guards, depot) in place: every
+    step applies the move of largest gain ``(e_i + e_j) - d(t_i, t_j) - d(t_{i+1}, t_{j+1})``
+    over ``j > i + 1``, ``j <= size``, the first in row-major order on a tie (as
+    :func:`two_opt_batch`), until no gain exceeds ``tol``."""
+    if size < 3:
+        return
+    n_edges = size + 1
+    edge = np.empty(n_edges)
+    for _ in range(max_steps):
+        for i in range(n_edges):
+            edge[i] = dist[t[i], t[i + 1]]
+        best = -np.inf
+        bi = -1
+        bj = -1
+        for i in range(n_edges):
+            ti = t[i]
+            ti1 = t[i + 1]
+            ei = edge[i]
+            row_i = dist[ti]
+            row_i1 = dist[ti1]
+            for j in range(i + 2, size + 1):
+                g = ei + edge[j]
+                g -= row_i[t[j]]
+                g -= row_i1[t[j + 1]]
+                if g > best:
+                    best = g
+                    bi = i
+                    bj = j
+        if not best > tol:
+            return
+        a = bi + 1
+        b = bj
+        while a < b:
+            x = t[a]
+            t[a] = t[b]
+            t[b] = x
+            a += 1
+            b -= 1
+
+
 def two_opt_routes(routes, dist: np.ndarray, depot: int, *, tol: float = 1e-9) -> list[list[int]]:
-    """2-opt each route (a list of guards, depot excluded); returns new lists."""
+    """2-opt each route (a list of guards, depot excluded); returns new lists (compiled; the
+    same tours as :func:`two_opt_batch`)."""
+    D = dist if (dist.dtype == np.float64 and dist.flags.c_contiguous) else np.ascontiguousarray(dist, np.float64)
     out = []
-    for start in range(0, len(routes), TOURS_PER_BATCH):
-        tours, sizes = pad_routes(routes[start:start + TOURS_PER_BATCH], depot)
-        tours = two_opt_batch(tours, sizes, dist, tol=tol)
-        out += [tours[b, 1 : 1 + s].tolist() for b, s in enumerate(sizes)]
+    for r in routes:
+        t = np.empty(len(r) + 2, np.int64)
+        t[0] = t[-1] = depot
+        t[1:-1] = r
+        two_opt_tour_compiled(t, len(r), D, float(tol), 100_000)
+        out.append(t[1:-1].tolist())
     return out
 
 

@@ -204,3 +204,21 @@ def test_two_opt_split_over_cores_gives_the_same_tours():
     d = _dist(rng.random((60, 2)) * 10)
     routes = [list(map(int, rng.permutation(np.arange(1, 60))[:int(rng.integers(0, 20))])) for _ in range(70)]
     assert _two_opt_on_cores(routes, d, 0) == two_opt_routes(routes, d, 0)
+
+
+@pytest.mark.parametrize("k", [4, None])
+def test_compiled_local_search_equals_the_reference(k):
+    """numba MinMax moves (kernels/minmax_ls.py) = the NumPy reference, move for move."""
+    from gridplan.routing.local_search import minmax_local_search_reference
+    rng = np.random.default_rng(11)
+    xy = rng.random((60, 2)) * 10
+    d = _dist(xy)
+    params = LocalSearchParams(neighbours=k)
+    near = nearest_points(d, 0, k)
+    for trial in range(4):
+        labels = rng.integers(0, 3 + trial % 2, 59)
+        routes = [[g for g, lab in zip(range(1, 60), labels) if lab == r] for r in range(3 + trial % 2)]
+        a = minmax_local_search(routes, d, 0, params, nearest=near)
+        b = minmax_local_search_reference(routes, d, 0, params, nearest=near)
+        assert a[0] == b[0]
+        np.testing.assert_allclose(a[1], b[1])

@@ -159,7 +159,34 @@ def _best_exchange(lengths, r, dist, a: _Around):
 def minmax_local_search(routes, dist: np.ndarray, depot: int,
                         params: LocalSearchParams = LocalSearchParams(), *,
                         nearest: np.ndarray | None = None):
-    """Improve ``routes`` (lists of guards, depot excluded) for the longest route.
+    """Improve ``routes`` (lists of guards, depot excluded) for the longest route; compiled
+    (``gridplan.kernels.minmax_ls``), the moves of :func:`minmax_local_search_reference`.
+
+    ``nearest``: the candidate lists, ``nearest_points(dist, depot, params.neighbours)``
+    (computed here when not given; pass it to share it between seeds).
+    Returns ``(routes, lengths)``: new lists and their closed-tour lengths.
+    """
+    from gridplan.kernels.minmax_ls import minmax_ls
+
+    if nearest is None:
+        nearest = nearest_points(dist, depot, params.neighbours)
+    D = dist if (dist.dtype == np.float64 and dist.flags.c_contiguous) else np.ascontiguousarray(dist, np.float64)
+    routes = two_opt_routes([list(r) for r in routes], D, depot)
+    m, N = len(routes), D.shape[0]
+    R = np.zeros((m, N), np.int64)
+    size = np.array([len(r) for r in routes], np.int64)
+    for s, r in enumerate(routes):
+        R[s, :len(r)] = r
+    minmax_ls(R, size, D, int(depot), np.ascontiguousarray(nearest, np.int64), bool(params.relocate),
+              bool(params.exchange), int(params.max_moves), float(params.tol))
+    routes = [R[s, :size[s]].tolist() for s in range(m)]
+    return routes, [route_length(r, D, depot) for r in routes]
+
+
+def minmax_local_search_reference(routes, dist: np.ndarray, depot: int,
+                                  params: LocalSearchParams = LocalSearchParams(), *,
+                                  nearest: np.ndarray | None = None):
+    """The NumPy reference of :func:`minmax_local_search` (same moves; slower).
 
     ``nearest``: the candidate lists, ``nearest_points(dist, depot, params.neighbours)``
     (computed here when not given; pass it to share it between seeds).
