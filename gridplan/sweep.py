@@ -48,7 +48,7 @@ log = logging.getLogger(__name__)
 
 COLUMNS = ["map", "range_m", "m", "method", "placement_seed", "routing_seed", "guards",
            "longest_m", "longest_paper_m", "total_m", "lower_bound_m", "coverage",
-           "placement_s", "distances_s", "routing_s"]
+           "placement_s", "distances_s", "routing_s", "raw_coverage"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -203,6 +203,7 @@ def run_task(task: Task) -> list[dict]:
                 "coverage": placed.placement.coverage_fraction,
                 "placement_s": round(placed.placement_s, 3), "distances_s": round(placed.distances_s, 3),
                 "routing_s": round(routing_s / len(result.seeds), 4),
+                "raw_coverage": round(placed.placement.raw_fraction, 6),
             })
     return rows
 
@@ -246,7 +247,7 @@ def read_results(results_dir) -> list[dict]:
         with path.open() as f:
             for row in csv.DictReader(f):
                 for key in COLUMNS:
-                    if key not in ("map", "method"):
+                    if key not in ("map", "method") and key in row:  # results of older versions lack some
                         row[key] = float(row[key]) if "." in row[key] or "e" in row[key] else int(row[key])
                 rows.append(row)
     return rows

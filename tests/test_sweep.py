@@ -87,3 +87,15 @@ def test_sweep_file_typos_exit_2(tmp_path, capsys, text, message):
     err = capsys.readouterr().err
     assert message in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "out").exists()
+
+
+def test_sweep_plan_map_section_turns_the_cleanup_off(tmp_path):
+    """`plan: {map: {clean_m: 0, speck_m2: 0}}` runs the methods on the raw map."""
+    from gridplan import sweep
+
+    entry = sweep.MapEntry(str(tmp_path / "x.yaml"), None, None)
+    grid = generate_office(OfficeSpec(width_m=16, height_m=10, layout="RCR", resolution_m=0.1), seed=2)
+    save_map(grid, entry.path)
+    raw = sweep._workspace(entry, 0.0, json.dumps({"map": {"clean_m": 0, "speck_m2": 0, "resolution_m": None}}))
+    cleaned = sweep._workspace(entry, 0.0, json.dumps({"map": {"resolution_m": None}}))
+    assert raw.cleanup is None and cleaned.cleanup is not None
