@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import csv
 import io
+import json
 from collections import defaultdict
 from pathlib import Path
 
@@ -23,7 +24,7 @@ from gridplan.sweep import check_results_dir, read_results
 HEADER = ["map", "range_m", "m", "rds_guards_avg", "rds_guards_dev", "bp_guards_avg", "bp_guards_dev",
           "rds_longest_avg", "rds_longest_dev", "bp_longest_avg", "bp_longest_dev", "rl_percent",
           "rds_paper_avg", "bp_paper_avg", "rl_paper_percent",
-          "rds_place_s", "bp_place_s", "runs"]
+          "rds_place_s", "bp_place_s", "rds_raw_coverage", "bp_raw_coverage", "runs"]
 
 
 def summarise(rows: list[dict]) -> list[dict]:
@@ -46,6 +47,8 @@ def summarise(rows: list[dict]) -> list[dict]:
             out[f"{method}_longest_avg"] = float(longest.mean()) if len(longest) else float("nan")
             out[f"{method}_longest_dev"] = float(longest.std()) if len(longest) else float("nan")
             out[f"{method}_place_s"] = float(np.median(list(place_s.values()))) if place_s else float("nan")
+            raw = [r["raw_coverage"] for r in mine if "raw_coverage" in r]
+            out[f"{method}_raw_coverage"] = float(np.mean(raw)) if raw else float("nan")
         out["rl_percent"] = 100.0 * out["bp_longest_avg"] / out["rds_longest_avg"]
         out["rl_paper_percent"] = 100.0 * out["bp_paper_avg"] / out["rds_paper_avg"]
         table.append(out)
@@ -56,19 +59,35 @@ def _fmt(v, digits=2) -> str:
     return "-" if isinstance(v, float) and np.isnan(v) else f"{v:.{digits}f}"
 
 
-def to_markdown(table: list[dict]) -> str:
-    lines = []
+def settings_line(spec: dict | None) -> str:
+    """The clean-up, coverage target and placement options of a sweep (its ``sweep.json``)."""
+    from gridplan.params import PlanParams
+
+    if spec is None:
+        return "Settings: unknown (no sweep.json in the results folder)."
+    plan = spec.get("plan") or {}
+    p = PlanParams.from_dict({k: v for k, v in plan.items() if k != "start_xy"}, where="sweep.json")
+    cleanup = ("off (raw map)" if p.map.clean_m == 0 and p.map.speck_m2 == 0
+               else f"clean_m {p.map.clean_m:g} m, speck_m2 {p.map.speck_m2:g} m^2")
+    return (f"Settings: clean-up {cleanup}; coverage target {p.coverage:g}; RDS prune {p.rds.prune}; "
+            f"BP prune {p.bp.prune}, crumb_cells {p.bp.crumb_cells}; {spec.get('placements')} placements x "
+            f"{spec.get('routings')} routings. Raw cov = exact fraction of the raw map's reachable free cells seen.")
+
+
+def to_markdown(table: list[dict], spec: dict | None = None) -> str:
+    lines = [settings_line(spec), ""]
     for map_name in sorted({r["map"] for r in table}):
         lines += [f"### {map_name}", "",
                   "| d (m) | n | RDS guards Avg | Dev | BP guards Avg | Dev | RDS longest Avg | Dev "
-                  "| BP longest Avg | Dev | RL % | RL paper % | RDS place s | BP place s |",
-                  "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+                  "| BP longest Avg | Dev | RL % | RL paper % | RDS place s | BP place s | RDS raw cov | BP raw cov |",
+                  "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
         for r in (r for r in table if r["map"] == map_name):
             lines.append(
                 f"| {r['range_m']:g} | {r['m']} | {_fmt(r['rds_guards_avg'], 1)} | {_fmt(r['rds_guards_dev'])} "
                 f"| {_fmt(r['bp_guards_avg'], 1)} | {_fmt(r['bp_guards_dev'])} | {_fmt(r['rds_longest_avg'])} "
                 f"| {_fmt(r['rds_longest_dev'])} | {_fmt(r['bp_longest_avg'])} | {_fmt(r['bp_longest_dev'])} "
-                f"| {_fmt(r['rl_percent'], 1)} | {_fmt(r['rl_paper_percent'], 1)} | {_fmt(r['rds_place_s'])} | {_fmt(r['bp_place_s'])} |")
+                f"| {_fmt(r['rl_percent'], 1)} | {_fmt(r['rl_paper_percent'], 1)} | {_fmt(r['rds_place_s'])} | {_fmt(r['bp_place_s'])} "
+                f"| {_fmt(r['rds_raw_coverage'], 4)} | {_fmt(r['bp_raw_coverage'], 4)} |")
         lines.append("")
     return "\n".join(lines)
 
@@ -111,7 +130,9 @@ def write_report(results_dir, out_dir=None) -> list[Path]:
     results_dir = check_results_dir(results_dir)
     out_dir = Path(out_dir) if out_dir else results_dir
     table = summarise(read_results(results_dir))
-    files = {"report.md": to_markdown(table).encode(), "report.csv": _csv_bytes(table)}
+    spec_path = results_dir / "sweep.json"
+    spec = json.loads(spec_path.read_text()) if spec_path.exists() else None
+    files = {"report.md": to_markdown(table, spec).encode(), "report.csv": _csv_bytes(table)}
     if table:
         files["rl.png"] = _rl_plot(table)
     for name, data in files.items():

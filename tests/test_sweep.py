@@ -49,7 +49,9 @@ def test_sweep_runs_resumes_and_reports(sweep_file, tmp_path):
     assert {(r["range_m"], r["m"]) for r in table} == {(3.0, 1), (3.0, 2)}
     assert all(r["rl_percent"] > 0 for r in table)
     assert main(["report", str(results)]) == 0
-    assert "RL %" in (results / "report.md").read_text() and (results / "rl.png").exists()
+    report = (results / "report.md").read_text()
+    assert "RL %" in report and (results / "rl.png").exists()
+    assert "Settings: clean-up clean_m 0.15 m, speck_m2 0.02 m^2; coverage target 1" in report and "BP raw cov" in report
     assert len(list(csv.DictReader((results / "report.csv").read_text().splitlines()))) == 2
 
     # the same seeds on a Dask cluster on loopback give the same rows
