@@ -99,6 +99,13 @@ def _params(exc, **params):
     return call
 
 
+def _map_params(**kwargs):
+    def call(f):
+        with pytest.raises(ParamError):
+            MapParams(**kwargs)
+    return call
+
+
 def _config(key):
     def call(f):
         with pytest.raises(ParamError):
@@ -155,6 +162,11 @@ CASES = {
     "robots 0": ([*ROOM, "--robots", "0"], ["robots", ">= 1"], _params(ParamError, robots=0)),
     "robots negative": ([*ROOM, "--robots", "-2"], ["robots", ">= 1"], _params(ParamError, robots=-2)),
     "robots not an integer": ([*ROOM, "--robots", "2.5"], ["not an integer", "2.5"], _params(ParamError, robots=2.5)),
+    "coverage 0": ([*ROOM, "--coverage", "0"], ["coverage", "(0, 1]", "0.0"], _params(ParamError, coverage=0.0)),
+    "coverage 1.5": ([*ROOM, "--coverage", "1.5"], ["coverage", "(0, 1]", "1.5"], _params(ParamError, coverage=1.5)),
+    "clean < 0": ([*ROOM, "--clean", "-1"], ["clean_m", ">= 0", "-1"],
+                  _map_params(clean_m=-1.0)),
+    "speck NaN": ([*ROOM, "--speck", "nan"], ["speck_m2", "finite", "nan"], _map_params(speck_m2=float("nan"))),
     "unknown method": ([*ROOM, "--method", "magic"], ["unknown placement method 'magic'"],
                        _params(ParamError, method="magic")),
     "unknown config key": ([*ROOM, "--config", "{config_typo}"], ["{config_typo}", "unknown key 'robtos'"],

@@ -206,7 +206,40 @@ params_strategy = st.fixed_dictionaries({
     "method": st.sampled_from(("rds", "bp")),
     "robot_radius_m": st.sampled_from(RADII_M),
     "seed": st.integers(0, 3),
+    "clean": st.booleans(),
 })
+
+
+def opened(mask: np.ndarray, side: int) -> np.ndarray:
+    """Cells of ``mask`` inside some ``side`` x ``side`` square of mask cells (off-map counts
+    as outside): the opening, computed from its definition."""
+    if side <= 1:
+        return mask.copy()
+    pad = np.pad(mask, side - 1)
+    full = np.lib.stride_tricks.sliding_window_view(pad, (side, side)).all(axis=(2, 3))  # by top-left
+    covered = np.lib.stride_tricks.sliding_window_view(np.pad(full, side - 1), (side, side)).any(axis=(2, 3))
+    H, W = mask.shape
+    return covered[side - 1 : side - 1 + H, side - 1 : side - 1 + W] & mask
+
+
+def cleaned_targets(free: np.ndarray, reachable: np.ndarray, depot) -> tuple[np.ndarray, np.ndarray]:
+    """(sight, targets) of the default clean-up (0.15 m opening, specks < 0.02 m^2), computed
+    here from their definitions with scipy, independently of gridplan.cleanup."""
+    side = max(1, int(math.floor(0.15 / RES + 0.5)))
+    speck_cells = int(math.ceil(0.02 / RES**2 - 1e-9))
+    labels, n = ndimage.label(~free, structure=np.ones((3, 3)))
+    sight = free.copy()
+    for i, box in enumerate(ndimage.find_objects(labels), start=1):
+        touches = box[0].start == 0 or box[1].start == 0 or box[0].stop == free.shape[0] or box[1].stop == free.shape[1]
+        if not touches and np.count_nonzero(labels[box] == i) < speck_cells:
+            sight |= labels == i
+    candidates = opened(sight, side) & free & reachable
+    if not candidates.any():
+        return sight, candidates
+    if not candidates[depot]:
+        cells = np.argwhere(candidates)
+        depot = tuple(cells[int(np.argmin(((cells - np.asarray(depot)) ** 2).sum(axis=1)))])
+    return sight, component(candidates, depot)
 
 
 def check_plan_or_documented_error(free, params, start_index):
@@ -220,8 +253,11 @@ def check_plan_or_documented_error(free, params, start_index):
         cells = np.argwhere(free)
         start_rc = tuple(int(v) for v in cells[start_index % len(cells)])
         start_xy = tuple(float(v) for v in grid.cell_to_world(start_rc))
+    params = dict(params)
+    clean = params.pop("clean")
+    map_params = {} if clean else {"map": {"clean_m": 0.0, "speck_m2": 0.0}}
     try:
-        plan = gridplan.plan(grid, PlanParams(**params, start_xy=start_xy, routings=2))
+        plan = gridplan.plan(grid, PlanParams.from_dict({**params, "start_xy": start_xy, "routings": 2, **map_params}))
     except GridplanError as exc:      # must be a documented case, and true
         message = str(exc)
         assert "\n" not in message
@@ -250,14 +286,19 @@ def check_plan_or_documented_error(free, params, start_index):
     assert len({tuple(g) for g in guards.tolist()}) == len(guards)
     # beyond the farthest pair of cell centres a range sees no more: clamp (equal visibility)
     range_px = min(params["range_m"] / RES, max(1.0, math.hypot(H - 1, W - 1)))
-    cert = certify(free, reachable, guards, range_px)
+    sight, targets = cleaned_targets(free, reachable, depot) if clean else (free, reachable)
+    cert = certify(sight, targets, guards, range_px)
     assert cert.n_targets == plan.certificate["reachable_cells"]
     assert len(cert.unseen_rc) == plan.certificate["unobservable_cells"]
     assert plan.coverage_fraction == 1.0
     if len(cert.unseen_rc):           # each unseen cell is seen from no cell of the cspace
         unseen = np.zeros_like(free)
         unseen[tuple(cert.unseen_rc.T)] = True
-        assert certify(free, unseen, np.argwhere(cspace), range_px).n_seen == 0
+        assert certify(sight, unseen, np.argwhere(cspace), range_px).n_seen == 0
+    raw = certify(free, reachable, guards, range_px)  # the raw map: every blocked cell blocks
+    assert plan.certificate["raw_reachable_cells"] == raw.n_targets
+    assert plan.certificate["raw_unseen_cells"] == len(raw.unseen_rc)
+    assert plan.certificate["raw_fraction"] == pytest.approx(raw.fraction, abs=1e-12)
 
     # routes: closed at the start, every guard once, collision-free in the cspace
     assert len(plan.robots) == params["robots"]
