@@ -1,4 +1,4 @@
-"""mTSPLib MinMax benchmark: SOM + 2-opt ("paper") and + MinMax moves ("improved") vs OR-Tools.
+"""mTSPLib MinMax benchmark: SOM + 2-opt ("paper"), + MinMax moves, and the final routes vs OR-Tools.
 
 For eil51, berlin52, eil76, rat99 (depot = node 1, exact Euclidean distances) at m = 2, 3, 5, 7:
 the longest route at best of 1, 16, 64, 256 seeds (read from one 256-seed run: seed k's result
@@ -105,7 +105,9 @@ def run(instances, robots, repeats: int, long_s: float, params: RoutingParams) -
             for k in SEED_COUNTS:
                 row[f"paper{k}"] = float(res256.paper.per_seed_longest[:k].min())
                 row[f"improved{k}"] = float(res256.improved.per_seed_longest[:k].min())
-            assert abs(row["improved64"] - res64.longest) < 1e-6
+            # the plan's routes: the better of the polished SOM best and the route-first routes
+            row["final64"], row["kept"] = float(res64.longest), res64.constructor
+            row["lower_bound_kind"] = res64.lower_bound_kind
             row["ortools_eq"], row["ortools_eq_used"] = ortools_minmax(dist, m, 0, wall64)
             row["ortools_long"], row["ortools_long_used"] = ortools_minmax(dist, m, 0, long_s)
             rows.append(row)
@@ -117,35 +119,41 @@ def gap(value, ref):
     return "" if ref is None else f"{100 * (value / ref - 1):+.2f}%"
 
 
-HEADER = ("| instance | m | best known | paper best of 1/16/64/256 | improved best of 1/16/64/256 "
-          "| improved-64 gap | warm 64 seeds s | OR-Tools equal time | OR-Tools long | "
-          "improved-64 <= OR-Tools equal |\n|---|---|---|---|---|---|---|---|---|---|")
+HEADER = ("| instance | m | best known | paper best of 1/16/64/256 | SOM + moves best of 1/16/64/256 "
+          "| final (64 seeds) | final gap | kept | lower bound | warm 64 seeds s | OR-Tools equal time | "
+          "OR-Tools long | final <= OR-Tools equal |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|")
 
 
 def format_row(r) -> str:
     paper = " / ".join(f"{r[f'paper{k}']:.1f}" for k in SEED_COUNTS)
     improved = " / ".join(f"{r[f'improved{k}']:.1f}" for k in SEED_COUNTS)
     bk = "" if r["best_known"] is None else f"{r['best_known']:.1f}"
-    better = "yes" if r["improved64"] <= r["ortools_eq"] + 1e-6 else "no"
-    return (f"| {r['instance']} | {r['m']} | {bk} | {paper} | {improved} | "
-            f"{gap(r['improved64'], r['best_known'])} | {r['wall64_s']:.2f} | "
+    better = "yes" if r["final64"] <= r["ortools_eq"] + 1e-6 else "no"
+    return (f"| {r['instance']} | {r['m']} | {bk} | {paper} | {improved} | {r['final64']:.1f} | "
+            f"{gap(r['final64'], r['best_known'])} | {r['kept']} | {r['lower_bound']:.1f} "
+            f"({r['lower_bound_kind']}) | {r['wall64_s']:.2f} | "
             f"{r['ortools_eq']:.1f} ({r['ortools_eq_used']} used) | "
             f"{r['ortools_long']:.1f} ({r['ortools_long_used']} used) | {better} |")
 
 
 def summary(rows, long_s) -> str:
-    gaps = [100 * (r["improved64"] / r["best_known"] - 1) for r in rows
+    gaps = [100 * (r["final64"] / r["best_known"] - 1) for r in rows
             if r["best_known"] is not None and r["instance"] in ("eil51", "berlin52")]
-    wins = sum(r["improved64"] <= r["ortools_eq"] + 1e-6 for r in rows)
-    wins_long = sum(r["improved64"] <= r["ortools_long"] + 1e-6 for r in rows)
-    lines = [f"- improved best-of-64 vs OR-Tools at equal wall time: not worse on {wins} of {len(rows)}",
-             f"- improved best-of-64 vs OR-Tools at {long_s:g} s: not worse on {wins_long} of {len(rows)}",
+    seed_gaps = [100 * (r["improved64"] / r["best_known"] - 1) for r in rows
+                 if r["best_known"] is not None and r["instance"] in ("eil51", "berlin52")]
+    wins = sum(r["final64"] <= r["ortools_eq"] + 1e-6 for r in rows)
+    wins_long = sum(r["final64"] <= r["ortools_long"] + 1e-6 for r in rows)
+    bound_ok = all(r["lower_bound"] <= r["best_known"] + 1e-4 for r in rows if r["best_known"] is not None)
+    lines = [f"- final (64 seeds) vs OR-Tools at equal wall time: not worse on {wins} of {len(rows)}",
+             f"- final (64 seeds) vs OR-Tools at {long_s:g} s: not worse on {wins_long} of {len(rows)}",
+             f"- lower bound <= best known on every pair that has one: {bound_ok}",
              f"- warm best-of-64 wall time: median {statistics.median(r['wall64_s'] for r in rows):.2f} s, "
              f"max {max(r['wall64_s'] for r in rows):.2f} s (first call incl. compile: max "
              f"{max(r['first_call64_s'] for r in rows):.2f} s)"]
     if gaps:
-        lines.insert(0, f"- improved best-of-64 gap to best known, mean over eil51/berlin52: "
-                        f"{statistics.mean(gaps):+.2f}% ({len(gaps)} pairs)")
+        lines.insert(0, f"- final (64 seeds) gap to best known, mean over eil51/berlin52: "
+                        f"{statistics.mean(gaps):+.2f}% ({len(gaps)} pairs); SOM + moves best of 64 "
+                        f"alone {statistics.mean(seed_gaps):+.2f}%")
     return "\n".join(lines)
 
 

@@ -9,6 +9,8 @@ guards, m = 4) with geodesic distances (graph-mode SOM), plus the compilations t
 placement seed (another guard count, same bucket) costs.
 
     python bench/routing.py                 # a few minutes
+    python bench/routing.py --scaling 250 500 1000 2000 --peers    # issue 14's rows (long)
+    python bench/routing.py --willow --peers                     # cleaned willow, 945 points
     python bench/routing.py --seed-counts 1 16 --sizes 200 --skip-random
     python bench/routing.py --only-map --seed-counts 1 16 64
 """
@@ -92,6 +94,124 @@ def map_scaling(map_path: str, resolution_m: float, range_m: float, m: int, seed
           f"{seed_counts[-1]} seeds")
 
 
+LKH_SCRIPT = r"""
+import sys, json, numpy as np
+from elkai import _elkai
+d = np.load(sys.argv[1]); m = int(sys.argv[2]); t = float(sys.argv[3])
+n = len(d)
+w = np.rint(d * 1000).astype(np.int64)
+problem = ("TYPE : TSP\nDIMENSION : %d\nEDGE_WEIGHT_TYPE : EXPLICIT\nEDGE_WEIGHT_FORMAT : FULL_MATRIX\n"
+           "EDGE_WEIGHT_SECTION\n" % n) + "\n".join(" ".join(map(str, row)) for row in w) + "\nEOF\n"
+params = ("PROBLEM_FILE = :stdin:\nRUNS = 1\nSALESMEN = %d\nMTSP_OBJECTIVE = MINMAX\nDEPOT = 1\n"
+          "TIME_LIMIT = %g\nSEED = 1\n" % (m, t))
+tour = _elkai.solve_problem(params, problem)
+print(json.dumps([int(i) - 1 for i in tour]))
+"""
+
+
+def lkh_minmax(dist: np.ndarray, m: int, time_s: float) -> tuple[float, float]:
+    """LKH-3 (elkai's bundled LKH-3.0.8) in MINMAX mode, depot = point 0, ``TIME_LIMIT`` =
+    ``time_s``, one run, in a subprocess (a second call in one process crashed);
+    returns (longest, wall s). Bench-only: elkai is an optional extra (research licence)."""
+    import json
+    import subprocess
+    import sys
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "d.npy")
+        np.save(path, dist)
+        t = time.perf_counter()
+        out = subprocess.run([sys.executable, "-c", LKH_SCRIPT, path, str(m), str(time_s)],
+                             capture_output=True, text=True, timeout=time_s * 4 + 300)
+        wall = time.perf_counter() - t
+    if out.returncode != 0:
+        return float("nan"), wall
+    tour = json.loads(out.stdout.strip().splitlines()[-1])
+    n = len(dist)
+    nodes = [0 if i >= n else i for i in tour]           # depot copies are numbered above n
+    k = nodes.index(0)
+    nodes = nodes[k:] + nodes[:k] + [0]
+    routes, cur = [], []
+    for i in nodes[1:]:
+        if i == 0:
+            routes.append(cur)
+            cur = []
+        else:
+            cur.append(i)
+    lengths = [float(dist[[0, *r], [*r, 0]].sum()) for r in routes if r]
+    return max(lengths), wall
+
+
+def scaling(sizes, robots, seeds: int, peers: bool, params: RoutingParams) -> list[tuple]:
+    """Issue 14's rows: uniform random points (``default_rng(n).uniform(0, 100, (n, 2))``,
+    depot 0), warm ``solve_minmax`` with ``seeds`` seeds, its parts, and the peers at the same
+    wall time."""
+    print(f"\n### Scaling: uniform random points, {seeds} seeds (warm)\n")
+    print("| n | m | wall s | paper (SOM + 2-opt) | SOM + moves best | route-first | final | "
+          "total | kept | lower bound (kind) | gap | LKH-3 equal time | OR-Tools equal time |\n"
+          "|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    rows = []
+    for n, m in zip(sizes, robots):
+        xy = np.random.default_rng(n).uniform(0, 100, (n, 2))
+        solve_minmax(xy, m=m, seeds=2, params=params)                # compile this bucket
+        t = time.perf_counter()
+        res = solve_minmax(xy, m=m, seeds=seeds, params=params)
+        wall = time.perf_counter() - t
+        lkh = ort = ""
+        if peers:
+            d = euclidean(xy)
+            v, w = lkh_minmax(d, m, wall)
+            lkh = f"{v:.1f} ({w:.0f} s)"
+            ort = f"{ortools_minmax(d, m, 0, wall)[0]:.1f}"
+        gap = res.longest / res.lower_bound - 1
+        print(f"| {n} | {m} | {wall:.1f} | {res.paper.longest:.1f} | {res.per_seed_longest.min():.1f} | "
+              f"{res.route_first_longest:.1f} | {res.longest:.1f} | {res.lengths.sum():.1f} | "
+              f"{res.constructor} | {res.lower_bound:.1f} ({res.lower_bound_kind}) | {100 * gap:.1f} % | "
+              f"{lkh} | {ort} |", flush=True)
+        rows.append((n, m, wall))
+    same_m = [(n, w) for n, m, w in rows if m == robots[0]]
+    if len(same_m) >= 2:
+        ln, lw = np.log([r[0] for r in same_m]), np.log([r[1] for r in same_m])
+        print(f"- growth exponent of wall time over n = {same_m[0][0]} -> {same_m[-1][0]} "
+              f"(m = {robots[0]}): {np.polyfit(ln, lw, 1)[0]:.2f}")
+    return rows
+
+
+def willow(seeds: int, peers: bool, params: RoutingParams, m: int = 4) -> None:
+    """``../shared/mtsp/willow_cleaned_945.json`` with the project's geodesic distances on the
+    opened map, m = 4; xy = (col, row) x resolution."""
+    import json
+
+    from gridplan.cleanup import open_free
+    from gridplan.geodesic import distance_matrix
+    from gridplan.maps import load_map
+
+    from mtsp import MTSP
+    spec = json.loads((MTSP / "willow_cleaned_945.json").read_text())
+    grid = load_map(MTSP / spec["map"], resolution_m=spec["resolution_m"])
+    free = open_free(grid.free, spec["opening"]["kernel"][0])
+    rc = np.array(spec["points_rc"])
+    dist = distance_matrix(free, rc).lengths_px * spec["resolution_m"]
+    xy = rc[:, ::-1] * spec["resolution_m"]
+    solve_minmax(xy, m=m, seeds=2, distances=dist, params=params)
+    t = time.perf_counter()
+    res = solve_minmax(xy, m=m, seeds=seeds, distances=dist, params=params)
+    wall = time.perf_counter() - t
+    ref = spec["reference_longest_m"]
+    print(f"\n### Cleaned willow, {len(xy)} points, m = {m}, geodesic, {seeds} seeds (warm)\n")
+    print(f"- wall {wall:.1f} s; paper {res.paper.longest:.1f} m; SOM + moves best "
+          f"{res.per_seed_longest.min():.1f} m; route-first {res.route_first_longest:.1f} m; final "
+          f"{res.longest:.1f} m ({res.constructor}), total {res.lengths.sum():.1f} m; lower bound "
+          f"{res.lower_bound:.1f} m ({res.lower_bound_kind}), gap {100 * (res.longest / res.lower_bound - 1):.1f} %")
+    print(f"- references: LKH tour split optimally {ref['lkh_tour_split_optimally']} m, gridplan "
+          f"f9f4787 {ref['gridplan_f9f4787_solve_minmax_64_seeds']} m, TSP / m {ref['tsp_length_over_m']} m")
+    if peers:
+        v, w = lkh_minmax(dist, m, wall)
+        print(f"- LKH-3 MINMAX at equal time: {v:.1f} m ({w:.0f} s wall); OR-Tools at equal time: "
+              f"{ortools_minmax(dist, m, 0, wall)[0]:.1f} m")
+
+
 def som_params(gain0: str | None) -> SOMParams:
     """``--gain0``: None -> the default, 'somhom' -> Somhom's rule, else a number."""
     if gain0 is None:
@@ -130,8 +250,26 @@ def main(argv=None):
     ap.add_argument("--skip-random", action="store_true")
     ap.add_argument("--gain0", default=None, help="SOM initial gain: a number, or 'somhom' for "
                     "12.41 n + 0.06 (default: SOMParams' default)")
+    ap.add_argument("--scaling", nargs="+", type=int, default=None,
+                    help="issue 14's uniform random rows for these n (then only these)")
+    ap.add_argument("--scaling-m", nargs="+", type=int, default=None,
+                    help="robots per --scaling row (default 4 each, plus 2000 x 8 when 2000 is asked)")
+    ap.add_argument("--seeds", type=int, default=64)
+    ap.add_argument("--peers", action="store_true", help="LKH-3 (elkai) and OR-Tools at equal time")
+    ap.add_argument("--willow", action="store_true", help="the cleaned willow instance only")
     args = ap.parse_args(argv)
     routing = RoutingParams(som=som_params(args.gain0))
+    if args.scaling or args.willow:
+        print(f"machine: {platform.node()} {platform.machine()}, {os.cpu_count()} CPUs, "
+              f"load average {os.getloadavg()[0]:.1f}")
+        if args.scaling:
+            sizes, ms = list(args.scaling), args.scaling_m or [4] * len(args.scaling)
+            if args.scaling_m is None and 2000 in sizes:
+                sizes, ms = sizes + [2000], ms + [8]
+            scaling(sizes, ms, args.seeds, args.peers, routing)
+        if args.willow:
+            willow(args.seeds, args.peers, routing)
+        return
     print(f"machine: {platform.node()} {platform.machine()}, {os.cpu_count()} CPUs, "
           f"load average {os.getloadavg()[0]:.1f}; SOM gain0 {routing.som.gain0}")
     if not args.only_map:

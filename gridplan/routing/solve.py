@@ -115,7 +115,9 @@ def solve_minmax(points, *, depot: int = 0, m: int, seeds=1, distances=None,
     rf = params.route_first
     final, constructor, best_key, rf_longest = improved_set.routes, "som", None, None
     if rf.enabled or rf.polish_seeds:
-        ls, near_t = params.local_search, nearest_points(dist, depot, 16)
+        ls = params.local_search
+        k = ls.neighbours
+        near_t = nearest[:, :16] if k is not None and k >= 16 else nearest_points(dist, depot, 16)
 
         def finish(routes):
             routes = polish(routes, dist, depot, ls, nearest)
