@@ -8,18 +8,73 @@ robot a closed route from the start so that the longest route is as short as pos
 >>> grid.resolution_m
 0.05
 """
+import importlib
+import sys
+import types
+
 from gridplan._version import __version__
-from gridplan.certify import Certificate, certify
 from gridplan.errors import GridplanError, MapError, ParamError
-from gridplan.geodesic import GeodesicResult, distance_matrix
-from gridplan.mapgen import OfficeSpec, generate_office
-from gridplan.maps import GridMap, default_map_path, load_map, save_map
-from gridplan.params import MapParams, PlanParams
-from gridplan.placement import BPParams, Placement, RDSParams, place
-from gridplan.plan import Plan, plan
-from gridplan.routing import LocalSearchParams, MinMaxResult, RoutingParams, SOMParams, solve_minmax
-from gridplan.visibility import VisibilityKernel, visibility_windows
-from gridplan.workspace import Workspace, make_workspace
+
+# The rest load on first use (``gridplan.plan`` and the kernels import JAX, a few seconds), so
+# that ``import gridplan`` and the command's ``--help`` stay fast.
+_EXPORTS = {
+    "Certificate": "gridplan.certify",
+    "certify": "gridplan.certify",
+    "GeodesicResult": "gridplan.geodesic",
+    "distance_matrix": "gridplan.geodesic",
+    "OfficeSpec": "gridplan.mapgen",
+    "generate_office": "gridplan.mapgen",
+    "GridMap": "gridplan.maps",
+    "default_map_path": "gridplan.maps",
+    "load_map": "gridplan.maps",
+    "save_map": "gridplan.maps",
+    "MapParams": "gridplan.params",
+    "PlanParams": "gridplan.params",
+    "BPParams": "gridplan.placement",
+    "Placement": "gridplan.placement",
+    "RDSParams": "gridplan.placement",
+    "place": "gridplan.placement",
+    "Plan": "gridplan.result",
+    "LocalSearchParams": "gridplan.routing",
+    "MinMaxResult": "gridplan.routing",
+    "RoutingParams": "gridplan.routing",
+    "SOMParams": "gridplan.routing",
+    "solve_minmax": "gridplan.routing",
+    "VisibilityKernel": "gridplan.visibility",
+    "visibility_windows": "gridplan.visibility",
+    "Workspace": "gridplan.workspace",
+    "make_workspace": "gridplan.workspace",
+}
+
+
+def __getattr__(name):
+    if name in _EXPORTS:
+        value = getattr(importlib.import_module(_EXPORTS[name]), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_EXPORTS) | {"plan"})
+
+
+class _Package(types.ModuleType):
+    """``gridplan.plan`` is the function ``gridplan.plan.plan`` (as it always was), even though
+    the submodule of that name loads after the package: the import system's binding of the
+    submodule to the package attribute is ignored (the module is ``sys.modules["gridplan.plan"]``)."""
+
+    @property
+    def plan(self):
+        return importlib.import_module("gridplan.plan").plan
+
+    @plan.setter
+    def plan(self, value):
+        pass
+
+
+sys.modules[__name__].__class__ = _Package
+
 
 __all__ = [
     "BPParams",

@@ -154,3 +154,11 @@ def clean_map(free: np.ndarray, resolution_m: float, *, clean_m: float = DEFAULT
     for array in (sight, target, specks):
         array.setflags(write=False)
     return CleanMap(sight, target, specks, clean_m, speck_m2, side, n_cells, n_specks)
+
+
+def map_cleanup(grid, params) -> CleanMap | None:
+    """The clean-up of ``params.map`` (a ``PlanParams``) on ``grid`` (a ``GridMap``), or None
+    when both operations are off (also ``gridplan.plan.map_cleanup``)."""
+    if params.map.clean_m == 0 and params.map.speck_m2 == 0:
+        return None
+    return clean_map(grid.free, grid.resolution_m, clean_m=params.map.clean_m, speck_m2=params.map.speck_m2)

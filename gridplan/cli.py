@@ -15,9 +15,6 @@ import os
 import sys
 from pathlib import Path
 
-import numpy as np
-
-from gridplan.compile_cache import enable_compilation_cache
 from gridplan.errors import GridplanError
 
 EXIT_BAD_INPUT = 2
@@ -144,6 +141,8 @@ def _plan_params(args):
 
 
 def _summary(plan) -> str:
+    import numpy as np
+
     lines = [
         f"map        {plan.map_summary['source']} ({plan.map_summary['width_px']}x{plan.map_summary['height_px']} px, "
         f"{plan.map_summary['resolution_m']:g} m/px)",
@@ -165,7 +164,10 @@ def _summary(plan) -> str:
     if len(longest) > 1:
         lines.append(f"runs       {len(longest)}: longest avg {longest.mean():.2f} m, dev {longest.std():.2f} m, "
                      f"best {longest.min():.2f} m")
-    lines.append("time       " + ", ".join(f"{k[:-2]} {v:.2f} s" for k, v in plan.timings_s.items()))
+    stages = {k: v for k, v in plan.timings_s.items() if k != "compile_s"}
+    compile_note = (f" (of which JAX compilation {plan.timings_s['compile_s']:.2f} s)"
+                    if "compile_s" in plan.timings_s else "")
+    lines.append("time       " + ", ".join(f"{k[:-2]} {v:.2f} s" for k, v in stages.items()) + compile_note)
     if plan.note:
         lines.append(f"note       {plan.note}")
     return "\n".join(lines)
@@ -186,13 +188,21 @@ def _cleanup_line(report: dict) -> str:
 
 
 def _cmd_plan(args) -> int:
-    from gridplan.outputs import render_files, atomic_write
-    from gridplan.plan import plan as run_plan
+    from gridplan.maps import default_map_path, load_map
+    from gridplan.outputs import FORMATS, atomic_write, render_files
 
     params = _plan_params(args)
     formats = tuple(f.strip() for f in args.format.split(",") if f.strip())
+    unknown = sorted(set(formats) - set(FORMATS))
+    if unknown:
+        raise GridplanError(f"unknown output format {unknown[0]!r}; known: {', '.join(FORMATS)}")
     out = _out_dir(args, args.map)
-    result = run_plan(args.map, params, progress=not args.quiet and sys.stderr.isatty())
+    # the map is read before the planner (and JAX) is imported: a bad file is answered at once
+    grid = load_map(default_map_path() if args.map is None else Path(args.map),
+                    resolution_m=params.map.resolution_m, free_threshold=params.map.free_threshold)
+    from gridplan.plan import plan as run_plan
+
+    result = run_plan(grid, params, progress=not args.quiet and sys.stderr.isatty())
     files = render_files(result, formats)  # everything rendered before anything is written
     for name, data in files.items():
         atomic_write(out / name, data)
@@ -214,7 +224,7 @@ def _cmd_info(args) -> int:
     from gridplan.maps import load_map
     from gridplan.outputs import atomic_write
     from gridplan.params import MapParams, PlanParams
-    from gridplan.plan import map_cleanup
+    from gridplan.cleanup import map_cleanup
     from gridplan.plot import DROPPED_RGB, SPECK_RGB, plot_map
     from gridplan.workspace import make_workspace
 
@@ -296,7 +306,6 @@ def main(argv=None) -> int:
     from concurrent.futures.process import BrokenProcessPool
 
     logging.basicConfig(level=logging.ERROR, format="gridplan: %(message)s")
-    enable_compilation_cache()
     in_main_thread = threading.current_thread() is threading.main_thread()
     previous = signal.signal(signal.SIGTERM, _raise_terminated) if in_main_thread else None
     try:

@@ -33,6 +33,9 @@ import yaml
 
 from gridplan.errors import GridplanError
 
+SCHEMA = "gridplan.plan/1"
+# libyaml's emitter where PyYAML has it: the same bytes as yaml.safe_dump here, 6x faster
+_YAML_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
 FORMATS = ("json", "csv", "geojson", "nav2", "png", "svg")
 
 
@@ -63,8 +66,7 @@ def _round(xy) -> list:
 
 
 def plan_to_dict(plan) -> dict:
-    from gridplan.plan import SCHEMA
-
+    """plan.json of a ``gridplan.result.Plan`` as plain data (``Plan.from_dict`` reads it back)."""
     return {
         "schema": SCHEMA,
         "version": plan.version,
@@ -144,11 +146,14 @@ def nav2_waypoints(plan, robot: int) -> bytes:
               "pose": {"position": {"x": round(float(x), 4), "y": round(float(y), 4), "z": 0.0},
                        "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}}}
              for x, y in stops]
-    return yaml.safe_dump({"robot": robot + 1, "frame_id": "map", "poses": poses}, sort_keys=False).encode()
+    return yaml.dump({"robot": robot + 1, "frame_id": "map", "poses": poses}, Dumper=_YAML_DUMPER,
+                     sort_keys=False).encode()
 
 
 def _figure_bytes(plan, formats) -> dict[str, bytes]:
-    """``plan.plot`` drawn once, saved in each of ``formats`` (``png``, ``svg``)."""
+    """``plan.plot`` drawn once, saved in each of ``formats`` (``png``, ``svg``): the map layer
+    at the resolution the figure shows (``gridplan.plot.plot_map``), the tight bounding box
+    found once (with the map image hidden: it lies inside the axes) for every format."""
     if not formats:
         return {}
     import matplotlib
@@ -156,13 +161,22 @@ def _figure_bytes(plan, formats) -> dict[str, bytes]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from gridplan.plot import SAVE_DPI
+
     fig, ax = plt.subplots(figsize=(10, 10 * plan.map_summary["height_px"] / max(plan.map_summary["width_px"], 1) + 0.8))
     try:
         plan.plot(ax=ax)
+        images = [im for im in ax.get_images() if im.get_visible()]
+        for im in images:
+            im.set_visible(False)
+        fig.draw_without_rendering()
+        bbox = fig.get_tightbbox().padded(matplotlib.rcParams["savefig.pad_inches"])
+        for im in images:
+            im.set_visible(True)
         saved = {}
         for fmt in formats:
             buf = io.BytesIO()
-            fig.savefig(buf, format=fmt, dpi=150, bbox_inches="tight")
+            fig.savefig(buf, format=fmt, dpi=SAVE_DPI, bbox_inches=bbox)
             saved[fmt] = buf.getvalue()
         return saved
     finally:
@@ -197,10 +211,8 @@ def write_plan(plan, out_dir: Path, formats=FORMATS) -> list[Path]:
     return written
 
 
-def read_plan(out_dir: Path):
-    """The ``Plan`` saved in ``out_dir/plan.json``."""
-    from gridplan.plan import SCHEMA, Plan, RobotRoute, RunRecord
-
+def read_plan_json(out_dir: Path) -> dict:
+    """The parsed ``out_dir/plan.json``, its schema checked (``Plan.load`` makes the plan of it)."""
     path = out_dir / "plan.json"
     try:
         data = json.loads(path.read_text())
@@ -210,20 +222,4 @@ def read_plan(out_dir: Path):
         raise GridplanError(f"{path}: not a readable plan ({exc})") from None
     if data.get("schema") != SCHEMA:
         raise GridplanError(f"{path}: schema {data.get('schema')!r} is not {SCHEMA!r}")
-    return Plan(
-        map_summary=data["map"],
-        start_xy=(data["start"]["x"], data["start"]["y"]),
-        guards_rc=np.array([[g["row"], g["col"]] for g in data["guards"]], dtype=np.int64).reshape(-1, 2),
-        guards_xy=np.array([[g["x"], g["y"]] for g in data["guards"]], dtype=float).reshape(-1, 2),
-        robots=tuple(RobotRoute(tuple(r["guards"]), np.array(r["path"], dtype=float).reshape(-1, 2), r["length_m"])
-                     for r in data["robots"]),
-        lower_bound_m=data["lower_bound_m"],
-        longest_paper_m=data["longest_paper_m"],
-        certificate=data["certificate"],
-        seeds=data["seeds"],
-        params=data["params"],
-        timings_s=data["timings_s"],
-        runs=tuple(RunRecord(**r) for r in data["runs"]),
-        note=data.get("note", ""),
-        version=data["version"],
-    )
+    return data

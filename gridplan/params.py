@@ -18,11 +18,9 @@ import yaml
 
 from gridplan.cleanup import DEFAULT_CLEAN_M, DEFAULT_SPECK_M2, check_clean_m, check_speck_m2
 from gridplan.errors import ParamError
-from gridplan.kernels.som import SOMParams
-from gridplan.placement._place import check_coverage
-from gridplan.placement._registry import get_method
-from gridplan.placement.bp import BPParams
-from gridplan.placement.rds import RDSParams
+from gridplan.kernels.som_params import SOMParams
+from gridplan.placement._registry import check_method_name
+from gridplan.placement.params import BPParams, RDSParams, check_coverage
 from gridplan.routing.params import LocalSearchParams
 
 
@@ -99,7 +97,7 @@ class PlanParams:
         if self.memory_budget_gib is not None:
             _check_number("memory_budget_gib", self.memory_budget_gib, positive=True)
         check_coverage(self.coverage)
-        get_method(self.method)  # the registry names the known methods
+        check_method_name(self.method)  # the registry names the known methods (importing none)
 
     @property
     def placement_params(self):

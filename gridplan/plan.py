@@ -17,101 +17,21 @@ from pathlib import Path
 import numpy as np
 from tqdm.auto import tqdm
 
-from gridplan._version import __version__
-from gridplan.cleanup import CleanMap, clean_map
+from gridplan.cleanup import map_cleanup
 from gridplan.coarse import (CoarseGeodesic, CoarsePlan, check_memory, coarse_distances, make_coarse, place_coarse,
                              planning_factor)
+from gridplan.compile_cache import compile_seconds, enable_default
 from gridplan.errors import GridplanError
 from gridplan.geodesic import distance_matrix
 from gridplan.maps import GridMap, default_map_path, load_map
 from gridplan.params import PlanParams
 from gridplan.placement import place
+from gridplan.result import SCHEMA, Plan, RobotRoute, RunRecord  # noqa: F401  (also importable from here)
 from gridplan.routing import solve_minmax
 from gridplan.routing.params import RoutingParams
 from gridplan.workspace import Workspace, make_workspace
 
 log = logging.getLogger(__name__)
-
-SCHEMA = "gridplan.plan/1"
-
-
-@dataclasses.dataclass(frozen=True)
-class RobotRoute:
-    """One robot's closed route: the guards it visits in order (indices into ``Plan.guards_xy``)
-    and the collision-free path through them from the start back to the start."""
-
-    guards: tuple[int, ...]
-    path_xy: np.ndarray  # (k, 2) world metres, start at both ends
-    length_m: float
-
-
-@dataclasses.dataclass(frozen=True)
-class RunRecord:
-    """The figures of one placement seed x routing seed run."""
-
-    placement_seed: int
-    routing_seed: int
-    guards: int
-    longest_paper_m: float
-    longest_m: float
-
-
-@dataclasses.dataclass(frozen=True, eq=False)
-class Plan:
-    """A certified inspection plan (see ``docs`` for the plan.json schema)."""
-
-    map_summary: dict
-    start_xy: tuple[float, float]
-    guards_rc: np.ndarray
-    guards_xy: np.ndarray
-    robots: tuple[RobotRoute, ...]
-    lower_bound_m: float
-    longest_paper_m: float
-    certificate: dict
-    seeds: dict
-    params: dict
-    timings_s: dict
-    runs: tuple[RunRecord, ...]
-    note: str = ""
-    version: str = __version__
-    grid: GridMap | None = dataclasses.field(default=None, repr=False)
-    raw_unseen_rc: np.ndarray | None = dataclasses.field(default=None, repr=False)
-
-    @property
-    def longest_m(self) -> float:
-        return max(r.length_m for r in self.robots)
-
-    @property
-    def total_m(self) -> float:
-        return float(sum(r.length_m for r in self.robots))
-
-    @property
-    def gap(self) -> float:
-        """Longest route over the MinMax lower bound, minus one (0 = provably optimal)."""
-        return self.longest_m / self.lower_bound_m - 1.0 if self.lower_bound_m > 0 else 0.0
-
-    @property
-    def coverage_fraction(self) -> float:
-        return self.certificate["fraction"]
-
-    def save(self, out_dir) -> list[Path]:
-        """Write plan.json, routes.csv, routes.geojson, waypoints, runs.csv, plan.png/svg."""
-        from gridplan.outputs import write_plan
-
-        return write_plan(self, Path(out_dir))
-
-    @classmethod
-    def load(cls, out_dir) -> "Plan":
-        """Read a plan written by ``save`` (the map is reloaded from its source on plotting)."""
-        from gridplan.outputs import read_plan
-
-        return read_plan(Path(out_dir))
-
-    def plot(self, ax=None):
-        """Draw the map, covered area, guards, routes and start on a matplotlib axes."""
-        from gridplan.plot import plot_plan
-
-        return plot_plan(self, ax=ax)
 
 
 def _resolve_map(map_or_path, params: PlanParams) -> GridMap:
@@ -192,14 +112,6 @@ def prepare(map_or_path, params: PlanParams) -> tuple[GridMap, Workspace]:
                                 cleanup=map_cleanup(grid, params))
 
 
-def map_cleanup(grid: GridMap, params: PlanParams) -> CleanMap | None:
-    """The clean-up of ``params.map`` on ``grid`` (``gridplan.cleanup``), or None when both
-    operations are off."""
-    if params.map.clean_m == 0 and params.map.speck_m2 == 0:
-        return None
-    return clean_map(grid.free, grid.resolution_m, clean_m=params.map.clean_m, speck_m2=params.map.speck_m2)
-
-
 def planning_grid(ws: Workspace, params: PlanParams) -> CoarsePlan | None:
     """The coarser planning grid of ``params.cell_m`` / ``max_cells``, or None for the map's own."""
     factor = planning_factor(ws.grid.shape, ws.grid.resolution_m, params.cell_m, params.max_cells)
@@ -255,6 +167,8 @@ def plan(map_or_path=None, params: PlanParams | None = None, *, progress: bool =
     in one batched call, and keeps the plan with the shortest longest route.
     """
     params = params or PlanParams()
+    enable_default()                      # the persistent compilation cache (gridplan.compile_cache)
+    compiled_before = compile_seconds()
     start = time.perf_counter()
     grid, ws = prepare(map_or_path, params)
     planning = planning_grid(ws, params)
@@ -286,6 +200,7 @@ def plan(map_or_path=None, params: PlanParams | None = None, *, progress: bool =
         robots.append(RobotRoute(tuple(int(i) - 1 for i in route), path_xy, polyline_length(path_xy)))
     timings["paths_s"] = time.perf_counter() - t0
     timings["total_s"] = time.perf_counter() - start
+    timings["compile_s"] = compile_seconds() - compiled_before   # JAX compilations, inside the stages' times
     certificate = {
         "fraction": float(placement.coverage_fraction),
         "target": float(placement.coverage_target),
@@ -326,4 +241,5 @@ def plan(map_or_path=None, params: PlanParams | None = None, *, progress: bool =
         note=result.note,
         grid=grid,
         raw_unseen_rc=placement.raw_unseen_rc,
+        workspace=ws,
     )

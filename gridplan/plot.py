@@ -1,6 +1,8 @@
 """Pictures of maps and plans (matplotlib; every function takes ``ax=None``)."""
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 ROUTE_COLOURS = ["#e6194b", "#3cb44b", "#4363d8", "#f58231", "#911eb4", "#42d4f4", "#f032e6",
@@ -10,6 +12,8 @@ REACHABLE_ALPHA = 0.35
 DROPPED_RGB = (1.0, 0.65, 0.0)      # free cells the clean-up took out of the targets
 SPECK_RGB = (0.85, 0.2, 0.85)       # blocked specks the clean-up made transparent
 RAW_UNSEEN_RGB = (0.9, 0.1, 0.1)    # reachable free cells the guards do not see on the raw map
+SAVE_DPI = 150                      # the dpi of plan.png (``gridplan.outputs``)
+MAP_PX_PER_FIGURE_PX = 2            # the map layer has at most this many pixels per figure pixel
 
 
 def _axes(ax):
@@ -38,20 +42,76 @@ def _scale_bar(ax, grid) -> None:
                                   bbox_to_anchor=(1.01, 0.0), bbox_transform=ax.transAxes))
 
 
+def map_reduction(shape, ax) -> int:
+    """Cells per side of the blocks that ``plot_map`` draws as one image pixel: 1 unless the map
+    has more than ``MAP_PX_PER_FIGURE_PX`` cells per pixel of the figure (at ``SAVE_DPI``)."""
+    fig = ax.figure
+    dpi = max(fig.dpi, SAVE_DPI)
+    width_px, height_px = fig.get_figwidth() * dpi, fig.get_figheight() * dpi
+    return max(1, math.ceil(shape[1] / (MAP_PX_PER_FIGURE_PX * width_px)),
+               math.ceil(shape[0] / (MAP_PX_PER_FIGURE_PX * height_px)))
+
+
+def _block_count(mask: np.ndarray, f: int) -> np.ndarray:
+    """Cells of ``mask`` in each ``f`` x ``f`` block (blocks past the map's edge hold fewer),
+    summed from ``f * f`` strided views."""
+    H, W = mask.shape
+    out = np.zeros((-(-H // f), -(-W // f)), dtype=np.uint32)
+    for i in range(f):
+        for j in range(f):
+            part = mask[i::f, j::f]
+            out[:part.shape[0], :part.shape[1]] += part
+    return out
+
+
+def map_image(grid, *, reachable=None, marks=(), factor: int = 1) -> np.ndarray:
+    """The map layer as an RGBA uint8 image of ``ceil(H / factor) x ceil(W / factor)`` pixels:
+    blocked dark, unknown grey, free white, ``reachable`` tinted, each pixel the mean colour of
+    the cells of its ``factor`` x ``factor`` block; a block that holds any cell of a mark shows
+    the mark (``marks``: (bool mask, rgb) pairs, painted in order)."""
+    free = np.asarray(grid.free, dtype=bool)
+    # each cell one of six colours: (free, unknown, blocked) x (plain, tinted)
+    kind = np.where(free, np.uint8(0), np.uint8(2))
+    if grid.unknown is not None:
+        np.copyto(kind, np.uint8(1), where=np.asarray(grid.unknown, dtype=bool))
+    if reachable is not None:
+        kind += np.asarray(reachable, dtype=bool).view(np.uint8) * np.uint8(3)
+    grey = np.array([1.0, 0.6, 0.25])[:, None] * np.ones(3)
+    colours = np.vstack([grey, (1 - REACHABLE_ALPHA) * grey + REACHABLE_ALPHA * np.asarray(REACHABLE_RGB)])
+    if factor == 1:
+        rgb = np.rint(colours * 255).astype(np.uint8)[kind]
+    else:  # the mean colour of a block from the count of each kind of cell in it
+        present = np.flatnonzero(np.bincount(kind.ravel(), minlength=6))
+        counts = np.stack([_block_count(kind == k, factor) for k in present], axis=-1).astype(np.float32)
+        rgb = np.rint(counts @ (255 * colours[present]).astype(np.float32) / counts.sum(axis=-1, keepdims=True))
+        rgb = rgb.astype(np.uint8)
+    for mask, colour in marks:
+        r, c = np.nonzero(np.asarray(mask, dtype=bool))
+        rgb[r // factor, c // factor] = np.rint(np.asarray(colour) * 255).astype(np.uint8)
+    image = np.empty((*rgb.shape[:2], 4), dtype=np.uint8)
+    image[..., :3] = rgb
+    image[..., 3] = 255
+    return image
+
+
 def plot_map(grid, *, reachable=None, start_xy=None, marks=(), ax=None):
     """The map in world metres: blocked dark, free white, the reachable area tinted; ``marks``:
-    (bool mask, rgb, legend label) painted over it in order."""
+    (bool mask, rgb, legend label) painted over it in order. A map with more cells than the
+    figure has pixels is drawn in blocks (``map_reduction``, ``map_image``): each the mean
+    colour of its cells, a mark shown wherever one of its cells lies."""
     ax = _axes(ax)
-    grey = np.where(grid.free, 1.0, 0.25).astype(np.float32)
-    if grid.unknown is not None:
-        grey = np.where(grid.unknown, 0.6, grey).astype(np.float32)
-    image = np.repeat(grey[..., None], 3, axis=-1)
-    if reachable is not None:      # one RGB image, the tint blended in (one image to resample)
-        image[reachable] = (1 - REACHABLE_ALPHA) * image[reachable] + REACHABLE_ALPHA * np.float32(REACHABLE_RGB)
-    for mask, rgb, label in marks:
-        image[mask] = np.float32(rgb)
+    f = map_reduction(grid.shape, ax)
+    image = map_image(grid, reachable=reachable, marks=[(m, rgb) for m, rgb, _ in marks], factor=f)
+    for _, rgb, label in marks:
         ax.plot([], [], "s", color=rgb, label=label)
-    ax.imshow(image, extent=_extent(grid), interpolation="nearest")
+    x0, x1, y0, y1 = _extent(grid)
+    H, W = grid.shape
+    h, w = image.shape[:2]          # blocks past the edge reach beyond the map by < f cells
+    ax.imshow(image, extent=[x0, x0 + w * f * grid.resolution_m, y1 - h * f * grid.resolution_m, y1],
+              interpolation="nearest")
+    if (h * f, w * f) != (H, W):
+        ax.set_xlim(x0, x1)
+        ax.set_ylim(y0, y1)
     if start_xy is not None:
         ax.plot(*start_xy, marker="*", markersize=16, color="gold", markeredgecolor="black",
                 linestyle="none", label="start", zorder=6)
@@ -64,19 +124,21 @@ def plot_map(grid, *, reachable=None, start_xy=None, marks=(), ax=None):
 
 def plot_plan(plan, ax=None):
     """The map, the certified covered area shaded, guards, each robot's route, the start."""
+    from gridplan.cleanup import map_cleanup
     from gridplan.maps import load_map
     from gridplan.params import PlanParams
-    from gridplan.plan import map_cleanup
     from gridplan.workspace import make_workspace
 
-    grid = plan.grid
+    ws = getattr(plan, "workspace", None)   # the planner's own (a plan fresh from gridplan.plan)
+    grid = plan.grid if ws is None else ws.grid
     if grid is None:
         grid = load_map(plan.map_summary["source"], resolution_m=plan.map_summary["resolution_m"])
-    data = dict(plan.params)  # a plan written before the clean-up existed was planned on the raw map
-    data["map"] = {"clean_m": 0.0, "speck_m2": 0.0} | dict(data.get("map") or {})
-    params = PlanParams.from_dict(data, where="plan params")
-    ws = make_workspace(grid, depot_xy=plan.start_xy, robot_radius_m=params.robot_radius_m,
-                        cleanup=map_cleanup(grid, params))
+    if ws is None:  # a plan read back from files: the same workspace, made again
+        data = dict(plan.params)  # a plan written before the clean-up existed was planned on the raw map
+        data["map"] = {"clean_m": 0.0, "speck_m2": 0.0} | dict(data.get("map") or {})
+        params = PlanParams.from_dict(data, where="plan params")
+        ws = make_workspace(grid, depot_xy=plan.start_xy, robot_radius_m=params.robot_radius_m,
+                            cleanup=map_cleanup(grid, params))
     unseen = np.zeros(grid.shape, dtype=bool)
     unseen[tuple(_raw_unseen_rc(plan, grid, ws).T)] = True
     marks = [(ws.reachable & ~ws.targets, DROPPED_RGB, "not targets (clean-up)")] if ws.cleanup is not None else []

@@ -6,6 +6,9 @@ with ``ast``; an edge A -> B is an import of gridplan module B that runs when A 
 Imports inside functions do not count: they run later, when every module is loaded.
 ``from P import name`` is an import of module ``P.name`` where that is a module, else of ``P``.
 A submodule's implicit import of its parent packages is not an edge (every submodule has it).
+The stricter graph (``function_level=True``) counts every import statement, and also every
+string constant that names a gridplan submodule (``"gridplan.x"``): the lazy imports (``importlib.import_module``
+of a name in an ``_EXPORTS`` table, a package's ``__getattr__``) run later too.
 """
 import ast
 from pathlib import Path
@@ -69,6 +72,10 @@ def import_graph(function_level: bool = False) -> dict[str, set[str]]:
                 targets = [f"{base}.{alias.name}" if f"{base}.{alias.name}" in files else base
                            for alias in node.names]
             graph[name] |= {t for t in targets if t in files and t != name}
+        if function_level:  # lazy imports name their module as a string
+            graph[name] |= {n.value for n in ast.walk(tree) if isinstance(n, ast.Constant)
+                            and isinstance(n.value, str) and "." in n.value and n.value in files
+                            and n.value != name}
     return graph
 
 
@@ -108,3 +115,59 @@ def test_cycle_finder():
 def test_no_import_cycle():
     cycle = find_cycle(import_graph())
     assert cycle is None, "module-level import cycle: " + " -> ".join(cycle)
+
+
+def _reaches(graph: dict[str, set[str]], start: str, goal: str) -> bool:
+    seen, todo = set(), list(graph[start])
+    while todo:
+        node = todo.pop()
+        if node == goal:
+            return True
+        if node not in seen:
+            seen.add(node)
+            todo.extend(graph[node])
+    return False
+
+
+def test_no_cycle_through_the_product_modules_even_inside_functions():
+    """The plan's result types (gridplan.result) sit below the pipeline (plan) and beside the
+    file formats (outputs): no import, wherever it is, leads from one of them back to itself.
+    (The placement registry's lazy load of its built-in methods is a cycle by design.)"""
+    graph = import_graph(function_level=True)
+    for module in ("gridplan.plan", "gridplan.result", "gridplan.outputs", "gridplan.plot", "gridplan.cli"):
+        assert not _reaches(graph, module, module), f"{module} imports itself through others"
+    assert "gridplan.result" in graph["gridplan.plan"] and "gridplan.plan" not in graph["gridplan.outputs"]
+
+
+def _fresh(code: str) -> str:
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    return done.stdout.strip()
+
+
+def test_the_command_and_the_params_load_without_jax():
+    """`gridplan --help`, argument errors and config checks answer without importing JAX."""
+    out = _fresh("import sys, gridplan.cli, gridplan.params\n"
+                 "gridplan.cli.build_parser()\n"
+                 "gridplan.params.PlanParams.from_dict({'method': 'rds', 'som': {'gain0': 5}})\n"
+                 "print('jax' in sys.modules, 'gridplan.plan' in sys.modules)")
+    assert out == "False False"
+
+
+def test_lazy_exports_keep_the_public_names():
+    """`gridplan.plan` stays the function even after its submodule loads; every name of
+    `gridplan.__all__` resolves; the moved params are the same classes at their old paths."""
+    out = _fresh("import gridplan, gridplan.plan\n"
+                 "from gridplan.plan import Plan, RobotRoute, RunRecord, SCHEMA, map_cleanup\n"
+                 "from gridplan.placement.bp import BPParams\n"
+                 "from gridplan.placement.prune import PruneOption\n"
+                 "from gridplan.kernels.som import SOMParams\n"
+                 "from gridplan.placement._place import check_coverage\n"
+                 "assert callable(gridplan.plan) and gridplan.plan.__module__ == 'gridplan.plan'\n"
+                 "assert all(getattr(gridplan, n) is not None for n in gridplan.__all__)\n"
+                 "assert Plan is gridplan.Plan and BPParams is gridplan.BPParams and SOMParams is gridplan.SOMParams\n"
+                 "print('ok')")
+    assert out == "ok"

@@ -16,6 +16,7 @@ from gridplan.placement._registry import get_method
 from gridplan.placement._state import CoverState
 from gridplan.placement.prune import prune_redundant, select_for_target
 from gridplan.placement.repair import repair
+from gridplan.placement.params import check_coverage  # noqa: F401  (re-export)
 from gridplan.placement.result import Placement
 from gridplan.workspace import Workspace, make_workspace
 
@@ -150,13 +151,6 @@ def certify_and_repair(state, workspace: Workspace, range_px: float, rng: np.ran
         raw_unseen, raw_fraction = raw.unseen_rc, raw.fraction
         phase_s["raw_certify"] = time.perf_counter() - start
     return Certified(guards, cert.n_targets, n_seen, unobservable, n_repair, float(raw_fraction), raw_unseen, phase_s)
-
-
-def check_coverage(value) -> float:
-    """A coverage target as a float; ParamError unless 0 < value <= 1."""
-    if isinstance(value, bool) or not isinstance(value, Real) or not math.isfinite(value) or not 0 < value <= 1:
-        raise ParamError(f"coverage must be a number in (0, 1], got {value!r}")
-    return float(value)
 
 
 def _params(impl, params):

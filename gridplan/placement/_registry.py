@@ -1,17 +1,26 @@
 """Placement methods by name: each is a small object with a params type and a ``run``.
 
->>> import gridplan.placement
+The built-in methods (``bp``, ``rds``) register themselves when their module is imported;
+``get_method`` imports them on first use, and ``check_method_name`` knows their names without
+importing them (their modules import JAX), so that reading a config stays light.
+
+>>> from gridplan.placement import METHODS
 >>> sorted(METHODS)
 ['bp', 'rds']
 """
 from __future__ import annotations
 
-from typing import Protocol
+import importlib
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
 from gridplan.errors import ParamError
-from gridplan.placement._state import CoverState
+
+if TYPE_CHECKING:
+    from gridplan.placement._state import CoverState
+
+BUILT_IN = {"bp": "gridplan.placement.bp", "rds": "gridplan.placement.rds"}
 
 
 class PlacementMethod(Protocol):
@@ -38,8 +47,25 @@ def register(method: PlacementMethod) -> PlacementMethod:
     return method
 
 
+def load_built_ins() -> dict[str, PlacementMethod]:
+    """Import (and so register) the built-in methods; returns the registry."""
+    for module in BUILT_IN.values():
+        importlib.import_module(module)
+    return METHODS
+
+
+def check_method_name(name) -> str:
+    """``name`` if it names a registered or built-in method (imports nothing); ParamError
+    listing the known ones otherwise."""
+    known = set(METHODS) | set(BUILT_IN)
+    if not isinstance(name, str) or name not in known:
+        raise ParamError(f"unknown placement method {name!r}; known: {', '.join(sorted(known))}")
+    return name
+
+
 def get_method(name) -> PlacementMethod:
     """The registered method called ``name``; ParamError listing the known ones otherwise."""
-    if not isinstance(name, str) or name not in METHODS:
-        raise ParamError(f"unknown placement method {name!r}; known: {', '.join(sorted(METHODS))}")
+    check_method_name(name)
+    if name not in METHODS:
+        load_built_ins()
     return METHODS[name]

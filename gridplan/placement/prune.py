@@ -18,24 +18,10 @@ covered stays covered, and the exact certificate and repair in ``place`` still r
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
-from gridplan.errors import ParamError
 from gridplan.placement._state import CoverState
-
-
-@dataclass(frozen=True, kw_only=True)
-class PruneOption:
-    """prune: drop redundant guards after the method (``prune_redundant``); False gives the
-    method as published. A keyword-only field shared by every method's params."""
-
-    prune: bool = True
-
-    def __post_init__(self):
-        if not isinstance(self.prune, (bool, np.bool_)):
-            raise ParamError(f"{type(self).__name__}.prune must be true or false, got {self.prune!r}")
+from gridplan.placement.params import PruneOption  # noqa: F401  (re-export; defined without JAX)
 
 
 def _claims(state: CoverState, i: int):

@@ -24,30 +24,15 @@ from __future__ import annotations
 import logging
 import time
 from collections import deque
-from dataclasses import dataclass
 
 import numpy as np
 
-from gridplan.errors import ParamError
 from gridplan.placement._registry import register
 from gridplan.placement._state import CoverState
-from gridplan.placement.prune import PruneOption
+from gridplan.placement.params import RDSParams  # noqa: F401  (re-export; defined without JAX)
 from gridplan.visibility import padded_batch_size
 
 log = logging.getLogger(__name__)
-
-
-@dataclass(frozen=True)
-class RDSParams(PruneOption):
-    """k: random candidates per step (the paper's experiments use 50); prune (keyword): see
-    ``PruneOption``."""
-
-    k: int = 50
-
-    def __post_init__(self):
-        super().__post_init__()
-        if isinstance(self.k, bool) or not isinstance(self.k, (int, np.integer)) or self.k < 1:
-            raise ParamError(f"RDSParams.k must be an integer >= 1, got {self.k!r}")
 
 
 LOOKAHEAD = 32  # border cells with their windows waiting to be the next steps' p

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from gridplan.kernels.som import SOMParams
+from gridplan.kernels.som_params import SOMParams
 
 
 @dataclasses.dataclass(frozen=True)

@@ -1,0 +1,122 @@
+"""The result of planning: ``Plan`` (guards, one ``RobotRoute`` per robot, the certificate, the
+figures of every ``RunRecord``), apart from the pipeline that makes it (``gridplan.plan``) and
+from the files it is written to (``gridplan.outputs``, schema ``SCHEMA``).
+
+Both import this module; it imports ``gridplan.outputs`` (the file formats) and, to draw,
+``gridplan.plot``, none of which imports it back.
+
+>>> import numpy as np
+>>> route = RobotRoute((0,), np.array([[0.0, 0.0], [3.0, 4.0], [0.0, 0.0]]), 10.0)
+>>> route.length_m, SCHEMA
+(10.0, 'gridplan.plan/1')
+"""
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+
+from gridplan._version import __version__
+from gridplan.maps import GridMap
+from gridplan.outputs import SCHEMA, read_plan_json, write_plan
+
+__all__ = ["SCHEMA", "Plan", "RobotRoute", "RunRecord"]
+
+
+@dataclasses.dataclass(frozen=True)
+class RobotRoute:
+    """One robot's closed route: the guards it visits in order (indices into ``Plan.guards_xy``)
+    and the collision-free path through them from the start back to the start."""
+
+    guards: tuple[int, ...]
+    path_xy: np.ndarray  # (k, 2) world metres, start at both ends
+    length_m: float
+
+
+@dataclasses.dataclass(frozen=True)
+class RunRecord:
+    """The figures of one placement seed x routing seed run."""
+
+    placement_seed: int
+    routing_seed: int
+    guards: int
+    longest_paper_m: float
+    longest_m: float
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Plan:
+    """A certified inspection plan (see ``docs`` for the plan.json schema)."""
+
+    map_summary: dict
+    start_xy: tuple[float, float]
+    guards_rc: np.ndarray
+    guards_xy: np.ndarray
+    robots: tuple[RobotRoute, ...]
+    lower_bound_m: float
+    longest_paper_m: float
+    certificate: dict
+    seeds: dict
+    params: dict
+    timings_s: dict
+    runs: tuple[RunRecord, ...]
+    note: str = ""
+    version: str = __version__
+    grid: GridMap | None = dataclasses.field(default=None, repr=False)
+    raw_unseen_rc: np.ndarray | None = dataclasses.field(default=None, repr=False)
+    # the planner's ``Workspace`` (not written to files; ``plot`` uses it rather than make it again)
+    workspace: object | None = dataclasses.field(default=None, repr=False)
+
+    @property
+    def longest_m(self) -> float:
+        return max(r.length_m for r in self.robots)
+
+    @property
+    def total_m(self) -> float:
+        return float(sum(r.length_m for r in self.robots))
+
+    @property
+    def gap(self) -> float:
+        """Longest route over the MinMax lower bound, minus one (0 = provably optimal)."""
+        return self.longest_m / self.lower_bound_m - 1.0 if self.lower_bound_m > 0 else 0.0
+
+    @property
+    def coverage_fraction(self) -> float:
+        return self.certificate["fraction"]
+
+    def save(self, out_dir) -> list[Path]:
+        """Write plan.json, routes.csv, routes.geojson, waypoints, runs.csv, plan.png/svg."""
+        return write_plan(self, Path(out_dir))
+
+    @classmethod
+    def load(cls, out_dir) -> "Plan":
+        """Read a plan written by ``save`` (the map is reloaded from its source on plotting)."""
+        return cls.from_dict(read_plan_json(Path(out_dir)))
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "Plan":
+        """The plan of a parsed plan.json (schema ``gridplan.plan/1``, ``gridplan.outputs``)."""
+        return cls(
+            map_summary=data["map"],
+            start_xy=(data["start"]["x"], data["start"]["y"]),
+            guards_rc=np.array([[g["row"], g["col"]] for g in data["guards"]], dtype=np.int64).reshape(-1, 2),
+            guards_xy=np.array([[g["x"], g["y"]] for g in data["guards"]], dtype=float).reshape(-1, 2),
+            robots=tuple(RobotRoute(tuple(r["guards"]), np.array(r["path"], dtype=float).reshape(-1, 2),
+                                    r["length_m"]) for r in data["robots"]),
+            lower_bound_m=data["lower_bound_m"],
+            longest_paper_m=data["longest_paper_m"],
+            certificate=data["certificate"],
+            seeds=data["seeds"],
+            params=data["params"],
+            timings_s=data["timings_s"],
+            runs=tuple(RunRecord(**r) for r in data["runs"]),
+            note=data.get("note", ""),
+            version=data["version"],
+        )
+
+    def plot(self, ax=None):
+        """Draw the map, covered area, guards, routes and start on a matplotlib axes."""
+        from gridplan.plot import plot_plan
+
+        return plot_plan(self, ax=ax)
