@@ -1,22 +1,24 @@
-"""Planner benchmark (issue 5): wall time of ``gridplan plan`` as a process, and of a second plan.
+"""Planner benchmark (issues 5 and 18): where the wall time of a ``gridplan plan`` process goes.
 
-Case (the issue's): ``../shared/maps/ros/willow-full-0.05.pgm`` at 0.05 m/px, range 5 m,
-4 robots, BP, 1 placement x 64 routing seeds. Measured in one run:
+Per case, ``gridplan plan ... --quiet`` runs as a fresh process (through ``gridplan.cli.main``,
+with stamps around the planner and the outputs), split into:
 
-- ``process, cold cache``: ``gridplan plan ...`` in a fresh process with JAX's persistent
-  compilation cache switched off (``GRIDPLAN_CACHE_DIR=off``): imports + every JIT compile +
-  the plan + writing the outputs;
-- ``process, warm cache``: the same command again with the project's compilation cache, after
-  one run has filled it (a user's second command);
-- ``second plan in-process``: ``gridplan.plan`` twice in one Python process (placement seed
-  ``s`` then ``s + 1``); the second one's wall time, nothing written.
+- ``start-up``: from launching the process to ``gridplan.cli`` and the planner imported
+  (interpreter, imports: JAX among them);
+- ``compile``: the plan's ``timings_s["compile_s"]`` (JAX tracing, lowering, compiling or
+  reading the persistent cache; ``jax.monitoring`` events, inside the stages);
+- ``plan``: reading the arguments and the map and planning, less ``compile``;
+- ``outputs``: rendering and writing every file (``plan.png`` and ``plan.svg`` among them);
+- ``exit``: the rest (interpreter tear-down).
 
-Each process figure is the median of ``--repeats`` runs; targets are printed next to them as
-ratios (measured / target). The per-stage split comes from ``Plan.timings_s``.
+``cold``: a fresh, empty compile cache folder (``GRIDPLAN_CACHE_DIR``; a user's first run;
+numba's own cache stays warm); ``warm``: the same folder again. ``api``: a process running
+``gridplan.plan(...)`` then ``Plan.save`` with the warm cache (the library user's second run).
+Each figure is the median of ``--repeats`` runs; the targets of issue 18 are printed beside them.
+``--second`` also times a second ``gridplan.plan`` in one process (issue 5).
 
-    python bench/plan.py                      # the issue's case
-    python bench/plan.py --map maps/A.yaml --routings 16 --repeats 1
-    python bench/plan.py --write              # also replace the Plan section of bench/RESULTS.md
+    python bench/plan.py                              # map A
+    python bench/plan.py --cases A houseexpo --repeats 3 --write
 """
 from __future__ import annotations
 
@@ -33,97 +35,152 @@ from pathlib import Path
 from _results import Capture, add_write_flag  # bench/ helper; the script's folder is on sys.path
 
 ROOT = Path(__file__).resolve().parents[1]
-WILLOW = ROOT.parent / "shared" / "maps" / "ros" / "willow-full-0.05.pgm"
-TARGET_PROCESS_S = 10.0
-TARGET_SECOND_S = 3.0
+SHARED = ROOT.parent / "shared" / "maps"
+CASES = {  # name: (map, resolution, range, robots, routings, target s warm, cold)
+    "A": (ROOT / "maps" / "A.yaml", None, 3.0, 3, 16, None, None),
+    "houseexpo": (SHARED / "houseexpo" / "1eb932a28c3b80449c06b59a35fbf549.png", 0.01, 3.0, 4, 16, 25.0, 35.0),
+    "willow": (SHARED / "ros" / "willow-full-0.05.pgm", 0.05, 5.0, 4, 64, 10.0, 10.0),
+}
 
+CLI_CHILD = """
+import json, sys, time
+import gridplan.cli, gridplan.outputs, importlib
+P = importlib.import_module("gridplan.plan")
+stamps = {"imported": time.time()}
+real_plan, real_render = P.plan, gridplan.outputs.render_files
+def plan(*a, **k):
+    result = real_plan(*a, **k)
+    stamps["planned"] = time.time()
+    stamps["timings"] = result.timings_s
+    return result
+def render(*a, **k):
+    stamps["render"] = time.time()
+    return real_render(*a, **k)
+P.plan, gridplan.outputs.render_files = plan, render
+code = gridplan.cli.main(sys.argv[2:])
+stamps["done"] = time.time()
+open(sys.argv[1], "w").write(json.dumps(stamps))
+sys.exit(code)
+"""
 
-def cli_args(a) -> list[str]:
-    """The ``gridplan plan`` arguments of the case."""
-    return [str(a.map), "--resolution", str(a.resolution), "--range", str(a.range), "--robots",
-            str(a.robots), "--method", a.method, "--placements", "1", "--routings", str(a.routings),
-            "--seed", str(a.seed), "--quiet"]
-
-
-def time_process(a, cache_dir: str | None) -> float:
-    """Wall seconds of one ``gridplan plan`` process (``cache_dir='off'``: no compile cache)."""
-    env = dict(os.environ)
-    if cache_dir is not None:
-        env["GRIDPLAN_CACHE_DIR"] = cache_dir
-    with tempfile.TemporaryDirectory() as out:
-        cmd = [sys.executable, "-m", "gridplan.cli", "plan", *cli_args(a), "--out", out]
-        t0 = time.perf_counter()
-        done = subprocess.run(cmd, env=env, capture_output=True, text=True)
-        wall = time.perf_counter() - t0
-    if done.returncode != 0:
-        sys.exit(f"gridplan plan failed ({done.returncode}): {done.stderr.strip()}")
-    return wall
-
+API_CHILD = """
+import importlib, json, sys, time
+import gridplan
+from gridplan.params import MapParams, PlanParams
+importlib.import_module("gridplan.plan")   # what gridplan.plan(...) imports first, as start-up
+imported = time.time()
+a = json.loads(sys.argv[2])
+params = PlanParams(range_m=a["range"], robots=a["robots"], routings=a["routings"],
+                    map=MapParams(resolution_m=a["resolution"]))
+plan = gridplan.plan(a["map"], params)
+planned = time.time()
+plan.save(a["out"])
+done = time.time()
+open(sys.argv[1], "w").write(json.dumps({"imported": imported, "planned": planned, "render": planned,
+                                         "done": done, "timings": plan.timings_s}))
+"""
 
 IN_PROCESS = """
 import json, sys, time
 import gridplan
 from gridplan.params import MapParams, PlanParams
 a = json.loads(sys.argv[1])
-params = PlanParams(range_m=a["range"], robots=a["robots"], method=a["method"], placements=1,
-                    routings=a["routings"], seed=a["seed"], map=MapParams(resolution_m=a["resolution"]))
-first_t0 = time.perf_counter()
-first = gridplan.plan(a["map"], params)
-first_s = time.perf_counter() - first_t0
-second_t0 = time.perf_counter()
-second = gridplan.plan(a["map"], params.replace(seed=a["seed"] + 1))
-second_s = time.perf_counter() - second_t0
-print(json.dumps({"first_s": first_s, "second_s": second_s, "guards": len(second.guards_rc),
-                  "longest_m": second.longest_m, "stages": second.timings_s,
-                  "first_stages": first.timings_s}))
+params = PlanParams(range_m=a["range"], robots=a["robots"], routings=a["routings"],
+                    map=MapParams(resolution_m=a["resolution"]))
+gridplan.plan(a["map"], params)
+t0 = time.perf_counter()
+second = gridplan.plan(a["map"], params.replace(seed=1))
+print(json.dumps({"second_s": time.perf_counter() - t0, "stages": second.timings_s}))
 """
 
 
-def time_in_process(a) -> dict:
-    """First and second ``gridplan.plan`` in one fresh process (the compile cache as configured)."""
-    case = {"map": str(a.map), "resolution": a.resolution, "range": a.range, "robots": a.robots,
-            "method": a.method, "routings": a.routings, "seed": a.seed}
-    done = subprocess.run([sys.executable, "-c", IN_PROCESS, json.dumps(case)], capture_output=True,
-                          text=True)
+def _case(name: str) -> dict:
+    path, res, rng, robots, routings, warm_target, cold_target = CASES[name]
+    return {"name": name, "map": str(path), "resolution": res, "range": rng, "robots": robots,
+            "routings": routings, "warm_target": warm_target, "cold_target": cold_target}
+
+
+def _cli_args(case: dict, out: str) -> list[str]:
+    args = ["plan", case["map"], "--range", str(case["range"]), "--robots", str(case["robots"]),
+            "--routings", str(case["routings"]), "--quiet", "--out", out]
+    return args + (["--resolution", str(case["resolution"])] if case["resolution"] else [])
+
+
+def run_process(case: dict, cache_dir: str, api: bool = False) -> dict:
+    """One fresh process; its wall seconds split into start-up, compile, plan, outputs, exit."""
+    env = dict(os.environ, GRIDPLAN_CACHE_DIR=cache_dir)
+    env.pop("GRIDPLAN_COMPILE_CACHE", None)
+    with tempfile.TemporaryDirectory() as out, tempfile.NamedTemporaryFile(suffix=".json") as stamps_file:
+        if api:
+            cmd = [sys.executable, "-c", API_CHILD, stamps_file.name, json.dumps(case | {"out": out})]
+        else:
+            cmd = [sys.executable, "-c", CLI_CHILD, stamps_file.name, *_cli_args(case, out)]
+        launched = time.time()
+        done = subprocess.run(cmd, env=env, capture_output=True, text=True)
+        ended = time.time()
+        if done.returncode != 0:
+            sys.exit(f"{case['name']} failed ({done.returncode}): {done.stderr.strip()[-2000:]}")
+        s = json.loads(Path(stamps_file.name).read_text())
+    compile_s = s["timings"].get("compile_s", 0.0)
+    return {"wall": ended - launched, "start-up": s["imported"] - launched, "compile": compile_s,
+            "plan": s["planned"] - s["imported"] - compile_s, "outputs": s["done"] - s["render"],
+            "exit": ended - s["done"], "plan total_s": s["timings"]["total_s"]}
+
+
+def second_plan(case: dict) -> dict:
+    done = subprocess.run([sys.executable, "-c", IN_PROCESS, json.dumps(case)], capture_output=True, text=True)
     if done.returncode != 0:
         sys.exit(f"in-process plan failed: {done.stderr.strip()[-2000:]}")
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
+COLUMNS = ("wall", "start-up", "compile", "plan", "outputs", "exit")
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--map", type=Path, default=WILLOW)
-    ap.add_argument("--resolution", type=float, default=0.05)
-    ap.add_argument("--range", type=float, default=5.0)
-    ap.add_argument("--robots", type=int, default=4)
-    ap.add_argument("--method", default="bp")
-    ap.add_argument("--routings", type=int, default=64)
-    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--cases", nargs="+", default=["A"], choices=sorted(CASES))
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--second", action="store_true", help="also time a second plan in one process")
     add_write_flag(ap)
     a = ap.parse_args(argv)
     out = Capture(a.write)
 
-    cold = [time_process(a, "off") for _ in range(a.repeats)]
-    time_process(a, None)                       # fill the persistent compilation cache
-    warm = [time_process(a, None) for _ in range(a.repeats)]
-    inproc = [time_in_process(a) for _ in range(a.repeats)]
-    second = statistics.median(r["second_s"] for r in inproc)
-    last = inproc[-1]
+    rows, notes = [], []
+    for name in a.cases:
+        case = _case(name)
+        kinds = {"cold": [], "warm": [], "api": []}
+        with tempfile.TemporaryDirectory() as caches:
+            for k in range(a.repeats):                   # each cold run: its own empty cache
+                kinds["cold"].append(run_process(case, str(Path(caches) / f"cold{k}")))
+            warm_dir = str(Path(caches) / "cold0")       # filled by the first cold run
+            for _ in range(a.repeats):                   # CLI and API alternate on the same cache
+                kinds["warm"].append(run_process(case, warm_dir))
+                kinds["api"].append(run_process(case, warm_dir, api=True))
+        for kind, runs in kinds.items():
+            med = {c: statistics.median(r[c] for r in runs) for c in COLUMNS}
+            target = {"cold": case["cold_target"], "warm": case["warm_target"]}.get(kind)
+            rows.append(f"| {name} | {kind} | " + " | ".join(f"{med[c]:.2f}" for c in COLUMNS)
+                        + " | " + ", ".join(f"{r['wall']:.1f}" for r in runs) + " | "
+                        + (f"{target:g} ({med['wall'] / target:.2f})" if target else "-") + " |")
+        api_warm = statistics.median(r["wall"] for r in kinds["api"]) / statistics.median(
+            r["wall"] for r in kinds["warm"])
+        notes.append(f"{name}: library API / CLI process, warm: {api_warm:.2f} (target <= 1.1); "
+                     f"outputs median {statistics.median(r['outputs'] for r in kinds['warm']):.2f} s")
+        if a.second:
+            sec = [second_plan(case) for _ in range(a.repeats)]
+            notes.append(f"{name}: second plan in one process {statistics.median(r['second_s'] for r in sec):.2f} s "
+                         f"(stages {json.dumps(sec[-1]['stages'])})")
 
-    print(f"case: {a.map.name} @ {a.resolution} m/px, range {a.range} m, {a.robots} robots, "
-          f"{a.method}, 1 x {a.routings} seeds; {last['guards']} guards, longest {last['longest_m']:.1f} m")
+    print("Wall seconds of one process, split (medians); cold: an empty compile cache, warm: filled "
+          "by a cold run; api: gridplan.plan + Plan.save in a process, warm cache.")
+    print("| case | cache | wall | start-up | compile | plan | outputs | exit | walls | target wall (ratio) |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for row in rows:
+        print(row)
+    for note in notes:
+        print(note)
     print(f"load average at end: {os.getloadavg()[0]:.1f}")
-    print("| measurement | median s | runs | target s | median / target |")
-    print("|---|---|---|---|---|")
-    for name, runs, target in (("process, cold compile cache", cold, TARGET_PROCESS_S),
-                               ("process, warm compile cache", warm, TARGET_PROCESS_S),
-                               ("second plan in-process", [r["second_s"] for r in inproc], TARGET_SECOND_S)):
-        med = statistics.median(runs)
-        print(f"| {name} | {med:.2f} | {', '.join(f'{r:.1f}' for r in runs)} | {target:g} | {med / target:.2f} |")
-    print(f"second plan in-process, stages: {json.dumps(last['stages'])}")
-    print(f"first plan in-process, stages: {json.dumps(last['first_stages'])}")
-    print(f"second / first plan in one process: {second / statistics.median(r['first_s'] for r in inproc):.2f}")
     out.done("Plan")
 
 

@@ -22,6 +22,7 @@ import threading
 from pathlib import Path
 
 _OFF_WORDS = ("0", "off", "false", "no")
+MIN_COMPILE_S = 0.1   # 0.5 left the small jitted ops (concatenate, slices) to compile in every process
 _state = {"default_done": False, "disabled": False}
 _lock = threading.Lock()
 
@@ -53,7 +54,7 @@ def cache_wanted() -> bool:
 
 
 def enable_compilation_cache(path: str | None = None) -> Path | None:
-    """Keep compiled kernels on disk (kernels that took over half a second to compile) in
+    """Keep compiled kernels on disk (those that took over ``MIN_COMPILE_S`` to compile) in
     ``path`` (default ``default_cache_dir()``); ``"off"`` leaves the cache off. Returns the folder."""
     path = path or default_cache_dir()
     if path == "off":
@@ -61,7 +62,7 @@ def enable_compilation_cache(path: str | None = None) -> Path | None:
     import jax
 
     jax.config.update("jax_compilation_cache_dir", str(path))
-    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.5)
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", MIN_COMPILE_S)
     return Path(path)
 
 
