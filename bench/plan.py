@@ -47,7 +47,7 @@ import json, sys, time
 import gridplan.cli, gridplan.outputs, importlib
 P = importlib.import_module("gridplan.plan")
 stamps = {"imported": time.time()}
-real_plan, real_render = P.plan, gridplan.outputs.render_files
+real_plan, real_render, real_write = P.plan, gridplan.outputs.render_files, gridplan.outputs.atomic_write
 def plan(*a, **k):
     result = real_plan(*a, **k)
     stamps["planned"] = time.time()
@@ -56,11 +56,13 @@ def plan(*a, **k):
 def render(*a, **k):
     stamps["render"] = time.time()
     return real_render(*a, **k)
-P.plan, gridplan.outputs.render_files = plan, render
-code = gridplan.cli.main(sys.argv[2:])
-stamps["done"] = time.time()
-open(sys.argv[1], "w").write(json.dumps(stamps))
-sys.exit(code)
+def write(*a, **k):  # the last file written is the end of the command's work
+    real_write(*a, **k)
+    stamps["done"] = time.time()
+    open(STAMPS, "w").write(json.dumps(stamps))
+P.plan, gridplan.outputs.render_files, gridplan.outputs.atomic_write = plan, render, write
+STAMPS = sys.argv.pop(1)
+sys.exit(gridplan.cli.main())   # argv None: the program as the gridplan script runs it
 """
 
 API_CHILD = """

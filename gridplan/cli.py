@@ -311,7 +311,10 @@ def main(argv=None) -> int:
     try:
         args = build_parser().parse_args(argv)
         commands = {"plan": _cmd_plan, "info": _cmd_info, "sweep": _cmd_sweep, "report": _cmd_report}
-        return commands[args.command](args)
+        status = commands[args.command](args)
+        if argv is None and args.command in ("plan", "info"):
+            _leave(status)
+        return status
     except GridplanError as exc:
         print(f"gridplan: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -333,6 +336,15 @@ def main(argv=None) -> int:
     finally:
         if in_main_thread and previous is not None:
             signal.signal(signal.SIGTERM, previous)
+
+
+def _leave(status: int) -> None:
+    """End the program now that every file is written (atomically, fsynced) and the output
+    flushed: tearing down the interpreter with JAX, XLA and numba loaded takes 1.5-2 s."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    logging.shutdown()
+    os._exit(status)
 
 
 def _command_of(argv) -> str | None:
