@@ -55,7 +55,10 @@ def cache_wanted() -> bool:
 
 def enable_compilation_cache(path: str | None = None) -> Path | None:
     """Keep compiled kernels on disk (those that took over ``MIN_COMPILE_S`` to compile) in
-    ``path`` (default ``default_cache_dir()``); ``"off"`` leaves the cache off. Returns the folder."""
+    ``path`` (default ``default_cache_dir()``, unless ``cache_wanted()`` says no); ``"off"``
+    leaves the cache off. Returns the folder."""
+    if path is None and not cache_wanted():
+        return None
     path = path or default_cache_dir()
     if path == "off":
         return None
