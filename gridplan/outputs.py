@@ -9,7 +9,9 @@ reachable_cells, unreachable_free_cells, unobservable_cells, cspace_cells, plann
 cleanup{clean_m, speck_m2, clean_px, speck_cells, dropped_free_cells, specks,
 speck_cells_transparent, dropped_target_cells}}, start{x, y},
 guards[{index, x, y, row, col}], robots[{robot, guards, length_m, path[[x, y], ...]}],
-longest_m, total_m, lower_bound_m, gap, longest_paper_m, certificate{fraction, target,
+longest_m, total_m, lower_bound_m, lower_bound_kind ("farthest": twice the farthest guard;
+"held_karp": the Lagrangian forest bound of ``gridplan.kernels.tsp``), gap (against
+lower_bound_m), longest_paper_m, certificate{fraction, target,
 observable_cells, unobservable_cells, reachable_cells (the targets), raw_fraction,
 raw_reachable_cells, raw_unseen_cells, method, resolution_m, range_px}, seeds, params, timings_s,
 runs[{placement_seed, routing_seed, guards, longest_paper_m, longest_m}], note``.
@@ -84,6 +86,7 @@ def plan_to_dict(plan) -> dict:
         "longest_m": round(plan.longest_m, 4),
         "total_m": round(plan.total_m, 4),
         "lower_bound_m": round(plan.lower_bound_m, 4),
+        "lower_bound_kind": plan.lower_bound_kind,
         "gap": round(plan.gap, 6),
         "longest_paper_m": round(plan.longest_paper_m, 4),
         "certificate": plan.certificate,

@@ -231,6 +231,7 @@ def plan(map_or_path=None, params: PlanParams | None = None, *, progress: bool =
         guards_xy=placement.guards_xy,
         robots=tuple(robots),
         lower_bound_m=float(result.lower_bound),
+        lower_bound_kind=result.lower_bound_kind,
         longest_paper_m=float(result.paper.longest),
         certificate=certificate,
         seeds={"seed": params.seed, "placement_seed": int(p_seed), "routing_seed": int(result.best_seed),

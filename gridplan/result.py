@@ -67,6 +67,7 @@ class Plan:
     raw_unseen_rc: np.ndarray | None = dataclasses.field(default=None, repr=False)
     # the planner's ``Workspace`` (not written to files; ``plot`` uses it rather than make it again)
     workspace: object | None = dataclasses.field(default=None, repr=False)
+    lower_bound_kind: str = "farthest"      # which bound lower_bound_m is (gridplan.routing)
 
     @property
     def longest_m(self) -> float:
@@ -112,6 +113,7 @@ class Plan:
             timings_s=data["timings_s"],
             runs=tuple(RunRecord(**r) for r in data["runs"]),
             note=data.get("note", ""),
+            lower_bound_kind=data.get("lower_bound_kind", "farthest"),
             version=data["version"],
         )
 

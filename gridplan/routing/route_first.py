@@ -6,6 +6,7 @@
 - :func:`polish`: alternate Or-opt + 2-opt of every route and the MinMax moves between routes
   (:func:`~gridplan.routing.local_search.minmax_local_search`) until the longest route and the
   total stop shrinking.
+- :func:`finish`: polish, tidy, and again while the longest route shrinks.
 - :func:`tidy`: once the longest route cannot shrink, move guards between routes while that
   shortens the total and no route gets longer than the longest was (lexicographic: longest,
   then total), each changed route re-optimised.
@@ -56,6 +57,24 @@ def polish(routes, dist: np.ndarray, depot: int, ls: LocalSearchParams, nearest,
             routes, best = cand, score
         else:
             break
+    return routes
+
+
+def finish(routes, dist: np.ndarray, depot: int, ls: LocalSearchParams, nearest, near_tidy, *,
+           with_tidy: bool = True, rounds: int = 4, tol: float = 1e-9) -> list[list[int]]:
+    """:func:`polish`, then :func:`tidy` and :func:`polish` again while that shortens the
+    longest route (a tidy-up frees room next to the longest route for the MinMax moves)."""
+    routes = polish(routes, dist, depot, ls, nearest, tol=tol)
+    if not with_tidy:
+        return routes
+    routes = tidy(routes, dist, depot, near_tidy, tol=tol)
+    best = _score(routes, dist, depot)
+    for _ in range(rounds):
+        cand = tidy(polish(routes, dist, depot, ls, nearest, tol=tol), dist, depot, near_tidy, tol=tol)
+        score = _score(cand, dist, depot)
+        if not (score[0] < best[0] - tol or (score[0] <= best[0] + tol and score[1] < best[1] - tol)):
+            break
+        routes, best = cand, score
     return routes
 
 

@@ -12,7 +12,7 @@ from gridplan.routing import _validate
 from gridplan.routing.local_search import minmax_local_search, nearest_points, route_length
 from gridplan.routing.params import RoutingParams
 from gridplan.routing.result import MinMaxResult, RouteSet
-from gridplan.routing.route_first import polish, route_first_routes, tidy
+from gridplan.routing.route_first import finish as finish_routes, route_first_routes
 from gridplan.routing.som_batch import cpu_workers, som_routes
 from gridplan.kernels.tsp import minmax_lower_bound
 
@@ -120,11 +120,10 @@ def solve_minmax(points, *, depot: int = 0, m: int, seeds=1, distances=None,
         near_t = nearest[:, :16] if k is not None and k >= 16 else nearest_points(dist, depot, 16)
 
         def finish(routes):
-            routes = polish(routes, dist, depot, ls, nearest)
-            return tidy(routes, dist, depot, near_t) if rf.tidy else routes
+            return finish_routes(routes, dist, depot, ls, nearest, near_t, with_tidy=rf.tidy)
 
         keys = [_key(r, dist, depot) for r in improved]
-        order = sorted(range(len(seeds)), key=lambda k: (keys[k], k))
+        order = sorted(range(len(seeds)), key=lambda k: (keys[k][0], k))   # as _best: first min
         candidates = [(finish(improved[k]), "som") for k in order[:rf.polish_seeds]]
         if rf.enabled:
             built = finish(route_first_routes(dist, depot, m, rf))
