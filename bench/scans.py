@@ -76,26 +76,35 @@ def main():
     logging.basicConfig(level=logging.ERROR)
     out = Capture(args.write)
     started = time.perf_counter()
-    print(f"Medians over {args.seeds} placement seeds; time = Placement.total_s (warm). Defaults: clean_m 0.15 m, "
-          f"speck_m2 0.02 m^2; raw = clean_m 0, speck_m2 0 (the methods on the uncleaned map).")
+    print(f"Medians over {args.seeds} placement seeds. Defaults: clean_m 0.15 m, speck_m2 0.02 m^2; raw: both 0 "
+          f"(the uncleaned map). Raw coverage: exact fraction of the raw map's reachable free cells seen there.")
     print()
-    print("| map | range m | method | setting | guards | raw coverage | placement s | dropped targets | specks |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print(f"| map | range m | method | guards defaults | guards coverage {args.coverage:g} | guards raw | raw coverage "
+          f"defaults / {args.coverage:g} | placement s defaults / raw | dropped targets | specks |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for name in args.scans:
         path, res, ranges = SCANS[name]
         for range_m in ranges:
             settings = {"defaults": ({}, 1.0)}
             if name == "willow" and args.coverage < 1:
-                settings[f"coverage {args.coverage:g}"] = ({}, args.coverage)
+                settings["coverage"] = ({}, args.coverage)
             if not args.skip_raw:
                 settings["raw"] = (RAW, 1.0)
             rows, spaces = _run(path, res, range_m, args.methods, settings, args.seeds)
-            for (method, setting), r in rows.items():
-                ws = spaces[setting][0]
-                specks = ws.cleanup.n_specks if ws.cleanup is not None else 0
-                print(f"| {name} | {range_m:g} | {method} | {setting} | {_median(r, 0):g} | {_median(r, 2):.4f} | "
-                      f"{_median(r, 3):.1f} | {ws.n_dropped_targets} | {specks} |", flush=True)
+            ws = spaces["defaults"][0]
+            for method in args.methods:
+                got = {k: rows[method, k] for k in settings}
+                part = got.get("coverage")
+                raw = got.get("raw")
+                cells = [name, f"{range_m:g}", method, f"{_median(got['defaults'], 0):g}",
+                         f"{_median(part, 0):g}" if part else "-", f"{_median(raw, 0):g}" if raw else "-",
+                         f"{_median(got['defaults'], 2):.4f}" + (f" / {_median(part, 2):.4f}" if part else ""),
+                         f"{_median(got['defaults'], 3):.1f}" + (f" / {_median(raw, 3):.1f}" if raw else ""),
+                         str(ws.n_dropped_targets), str(ws.cleanup.n_specks if ws.cleanup is not None else 0)]
+                print("| " + " | ".join(cells) + " |", flush=True)
     if args.drawn:
+        print()
+        print("Drawn plans, guards with the defaults against the raw map (target: within 2 %):")
         print()
         print("| drawn map | range m | method | guards defaults | guards raw | ratio |")
         print("|---|---|---|---|---|---|")
