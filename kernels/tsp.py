@@ -9,7 +9,7 @@ bound on the longest route.
 - :func:`split_tour`: cut a tour through the guards (a cycle, the depot removed) into at most
   ``m`` consecutive arcs, each a closed route from the depot, minimising the longest; bisection on
   the longest length with a greedy test from every start point (optimal for metric distances,
-  where a longer arc is never cheaper; to 1e-9 relative).
+  where a longer arc is never cheaper; to 1e-9 relative; every guard is always covered).
 - :func:`improve_route`: 2-opt + Or-opt of one closed route (depot at both ends kept).
 - :func:`minmax_lower_bound`: a Lagrangian (Held-Karp style) bound for ``m`` closed routes from
   the depot, valid on any distance matrix (no triangle inequality needed): removing the depot
@@ -394,16 +394,22 @@ def improve_route(route, dist: np.ndarray, depot: int, *, eps: float = 1e-9) -> 
 # --- split ---------------------------------------------------------------------------------------
 @nb.njit(**_JIT)
 def _reach(seq, D, depot, L, reach, prefix):
+    """``reach[i]``: the most guards an arc from ``i`` takes with a closed length <= L. Not
+    assumed monotone (rounding, or a non-metric matrix): scanned until the path alone is
+    longer than L (path lengths never shrink)."""
     n = seq.shape[0]
     for i in range(n):
+        best = 0
         r = 0
         while r < n:
             j = i + r
-            cost = D[depot, seq[i % n]] + prefix[j] - prefix[i] + D[seq[j % n], depot]
-            if cost > L:
+            path = prefix[j] - prefix[i]
+            if path > L:
                 break
+            if D[depot, seq[i % n]] + path + D[seq[j % n], depot] <= L:
+                best = r + 1
             r += 1
-        reach[i] = r
+        reach[i] = best
 
 
 @nb.njit(**_JIT)
@@ -462,6 +468,8 @@ def split_tour(tour, dist: np.ndarray, depot: int, m: int, *, rel_tol: float = 1
     D = np.ascontiguousarray(dist, np.float64)
     _, s, reach = _split(seq, D, int(depot), int(m), float(rel_tol))
     n = len(seq)
+    if s < 0:          # cannot happen (the whole cycle from 0 is feasible at the upper end)
+        return [seq.tolist()] + [[] for _ in range(m - 1)]
     routes, p, covered = [], s, 0
     for _ in range(m):
         step = min(int(reach[p % n]), n - covered)

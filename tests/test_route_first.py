@@ -127,3 +127,22 @@ def test_solve_reports_the_bound_kind_and_is_deterministic():
     assert a.routes == b.routes and a.lower_bound == b.lower_bound
     assert a.lower_bound_kind == "held_karp" and a.constructor in ("som", "route_first")
     assert a.lower_bound <= a.longest
+
+
+def test_split_covers_every_guard_on_collinear_ties():
+    """Collinear points: arc costs tie in exact arithmetic and not in floats (a regression:
+    a guard was dropped)."""
+    d = np.array([[0., 0.1, 0.90553851, 1.4], [0.1, 0., 0.80622577, 1.3],
+                  [0.90553851, 0.80622577, 0., 0.50990195], [1.4, 1.3, 0.50990195, 0.]])
+    for tour in ([1, 0, 2, 3], [0, 1, 2, 3], [3, 2, 0, 1]):
+        for m in (1, 2, 3):
+            routes = tsp.split_tour(np.array(tour), d, 0, m)
+            assert sorted(sum(routes, [])) == [1, 2, 3]
+    rng = np.random.default_rng(0)                 # random non-metric matrices too
+    for _ in range(20):
+        w = rng.random((9, 9)) * 10
+        w = w + w.T
+        np.fill_diagonal(w, 0)
+        for m in (1, 2, 4):
+            routes = tsp.split_tour(rng.permutation(9), w, 0, m)
+            assert sorted(sum(routes, [])) == list(range(1, 9))

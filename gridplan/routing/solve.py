@@ -131,6 +131,9 @@ def solve_minmax(points, *, depot: int = 0, m: int, seeds=1, distances=None,
             candidates.append((built, "route_first"))
         best_key = _key(final, dist, depot)
         for routes, label in candidates:
+            if sorted(g for r in routes for g in r) != guards:     # defensive: never lose a guard
+                log.warning("solve_minmax: %s routes do not visit every guard once: dropped", label)
+                continue
             key = _key(routes, dist, depot)
             if _better(key, best_key):
                 final, constructor, best_key = tuple(tuple(int(g) for g in r) for r in routes), label, key
