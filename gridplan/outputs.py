@@ -13,7 +13,8 @@ longest_m, total_m, lower_bound_m, lower_bound_kind ("farthest": twice the farth
 "held_karp": the Lagrangian forest bound of ``gridplan.kernels.tsp``), gap (against
 lower_bound_m), longest_paper_m, certificate{fraction, target,
 observable_cells, unobservable_cells, reachable_cells (the targets), raw_fraction,
-raw_reachable_cells, raw_unseen_cells, method, resolution_m, range_px}, seeds, params, timings_s,
+raw_reachable_cells, raw_unseen_cells, method, resolution_m, range_px}, seeds{seed, placement_seed,
+routing_seed, routes_from (som | route_first), placement_seeds, routing_seeds}, params, timings_s,
 runs[{placement_seed, routing_seed, guards, longest_paper_m, longest_m}], note``.
 
 ``certificate.fraction`` is of the targets (the cleaned map's; of the observable ones when

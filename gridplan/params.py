@@ -21,7 +21,7 @@ from gridplan.errors import ParamError
 from gridplan.kernels.som_params import SOMParams
 from gridplan.placement._registry import check_method_name
 from gridplan.placement.params import BPParams, RDSParams, check_coverage
-from gridplan.routing.params import LocalSearchParams
+from gridplan.routing.params import LocalSearchParams, RouteFirstParams
 
 
 @dataclasses.dataclass(frozen=True)
@@ -77,6 +77,7 @@ class PlanParams:
     bp: BPParams = BPParams()
     som: SOMParams = SOMParams()
     local_search: LocalSearchParams = LocalSearchParams()
+    route_first: RouteFirstParams = RouteFirstParams()
 
     def __post_init__(self):
         _check_number("range_m", self.range_m, positive=True)

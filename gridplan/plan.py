@@ -154,7 +154,7 @@ def place_guards(ws: Workspace, params: PlanParams, seed: int, planning: CoarseP
 
 def route_guards(placed: PlacedGuards, robots: int, routing_seeds, params: PlanParams):
     """MinMax routes for ``robots`` robots over the placed guards, all routing seeds batched."""
-    routing = RoutingParams(som=params.som, local_search=params.local_search)
+    routing = RoutingParams(som=params.som, local_search=params.local_search, route_first=params.route_first)
     return solve_minmax(placed.points_xy, depot=0, m=robots, seeds=tuple(routing_seeds),
                         distances=placed.lengths_m, params=routing)
 
@@ -234,7 +234,10 @@ def plan(map_or_path=None, params: PlanParams | None = None, *, progress: bool =
         lower_bound_kind=result.lower_bound_kind,
         longest_paper_m=float(result.paper.longest),
         certificate=certificate,
+        # routing_seed: the best SOM seed; routes_from says whether its polished routes or the
+        # route-first constructor's (seed-free) routes were kept
         seeds={"seed": params.seed, "placement_seed": int(p_seed), "routing_seed": int(result.best_seed),
+               "routes_from": result.constructor,
                "placement_seeds": list(seeds), "routing_seeds": list(routing_seeds)},
         params=params.to_dict(),
         timings_s={k: round(v, 4) for k, v in timings.items()},
