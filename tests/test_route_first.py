@@ -74,7 +74,7 @@ def test_improve_route_never_longer():
 
 
 def test_lower_bound_below_brute_force_optimum():
-    from tests.test_solve_minmax import _brute_force_minmax
+    from test_solve_minmax import _brute_force_minmax  # tests/ is on sys.path (rootdir conftest, no package)
     for seed in range(3):
         xy = np.random.default_rng(seed).random((7, 2))
         d = _dist(xy)
