@@ -204,6 +204,7 @@ def _cmd_plan(args) -> int:
 
     result = run_plan(grid, params, progress=not args.quiet and sys.stderr.isatty())
     files = render_files(result, formats)  # everything rendered before anything is written
+    _check_signals()                       # a stop signal received so far writes nothing
     for name, data in files.items():
         atomic_write(out / name, data)
     if not args.quiet:
@@ -295,8 +296,36 @@ class _Terminated(BaseException):
     """SIGTERM, raised in the main thread so that it unwinds like Ctrl-C (temp files removed)."""
 
 
+_SIGNALS: list[int] = []  # stop signals received by this process, in order
+
+
 def _raise_terminated(signum, frame):
+    _SIGNALS.append(signum)
     raise _Terminated()
+
+
+def _raise_interrupted(signum, frame):
+    _SIGNALS.append(signum)
+    raise KeyboardInterrupt
+
+
+def _check_signals() -> None:
+    """Raise again a stop signal whose exception was lost: Python ignores an exception raised
+    inside a garbage-collector callback (JAX registers one), so a signal landing there would
+    otherwise let the command run on and write its files."""
+    import signal
+
+    if _SIGNALS:
+        raise _Terminated() if _SIGNALS[-1] == signal.SIGTERM else KeyboardInterrupt
+
+
+def _unraisable_hook(default):
+    """``sys.unraisablehook`` that keeps quiet about a stop signal lost in a callback (it is
+    recorded and raised again by ``_check_signals``); anything else goes to ``default``."""
+    def hook(unraisable):
+        if not isinstance(unraisable.exc_value, (KeyboardInterrupt, _Terminated)):
+            default(unraisable)
+    return hook
 
 
 def main(argv=None) -> int:
@@ -308,10 +337,18 @@ def main(argv=None) -> int:
     logging.basicConfig(level=logging.ERROR, format="gridplan: %(message)s")
     in_main_thread = threading.current_thread() is threading.main_thread()
     previous = signal.signal(signal.SIGTERM, _raise_terminated) if in_main_thread else None
+    # Ctrl-C as Python's own handler would raise it, recorded too (a shell that starts the
+    # program with SIGINT ignored keeps it ignored)
+    interrupt = in_main_thread and signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    if interrupt:
+        signal.signal(signal.SIGINT, _raise_interrupted)
+    default_hook = sys.unraisablehook
+    sys.unraisablehook = _unraisable_hook(default_hook)
     try:
         args = build_parser().parse_args(argv)
         commands = {"plan": _cmd_plan, "info": _cmd_info, "sweep": _cmd_sweep, "report": _cmd_report}
         status = commands[args.command](args)
+        _check_signals()
         if argv is None and args.command in ("plan", "info"):
             _leave(status)
         return status
@@ -336,6 +373,9 @@ def main(argv=None) -> int:
     finally:
         if in_main_thread and previous is not None:
             signal.signal(signal.SIGTERM, previous)
+        if interrupt:
+            signal.signal(signal.SIGINT, signal.default_int_handler)
+        sys.unraisablehook = default_hook
 
 
 def _leave(status: int) -> None:
