@@ -12,6 +12,7 @@ import importlib
 import sys
 import types
 
+from gridplan._lazy import lazy_exports
 from gridplan._version import __version__
 from gridplan.errors import GridplanError, MapError, ParamError
 
@@ -47,16 +48,7 @@ _EXPORTS = {
 }
 
 
-def __getattr__(name):
-    if name in _EXPORTS:
-        value = getattr(importlib.import_module(_EXPORTS[name]), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__():
-    return sorted(set(globals()) | set(_EXPORTS) | {"plan"})
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS, also={"plan"})
 
 
 class _Package(types.ModuleType):

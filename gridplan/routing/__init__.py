@@ -3,7 +3,7 @@
 The names below load on first use (``solve_minmax`` imports JAX), so that reading the params
 (``gridplan.routing.params``) stays light.
 """
-import importlib
+from gridplan._lazy import lazy_exports
 
 _EXPORTS = {
     "LocalSearchParams": "gridplan.routing.params",
@@ -18,13 +18,4 @@ __all__ = ["LocalSearchParams", "MinMaxResult", "RouteSet", "RoutingParams", "SO
            "solve_minmax"]
 
 
-def __getattr__(name):
-    if name in _EXPORTS:
-        value = getattr(importlib.import_module(_EXPORTS[name]), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__():
-    return sorted(set(globals()) | set(_EXPORTS))
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)
