@@ -95,6 +95,11 @@ def place(grid_or_workspace, *, range_m, method, seed, depot=None, robot_radius_
     )
 
 
+def _claims(state):
+    """The guards' windows as the certificate's first tries, when there is one per guard."""
+    return state.windows if state.guards and len(state.windows) == len(state.guards) else None
+
+
 @dataclasses.dataclass(frozen=True, eq=False)
 class Certified:
     """The outcome of ``certify_and_repair``: final guards and what the exact test says."""
@@ -126,8 +131,7 @@ def certify_and_repair(state, workspace: Workspace, range_px: float, rng: np.ran
     phase_s = {}
     start = time.perf_counter()
     guards = np.array(state.guards, dtype=np.int64).reshape(-1, 2)
-    claims = state.windows if len(state.windows) == len(guards) and len(guards) else None
-    cert = certify(workspace.sight_free, workspace.targets, guards, range_px, claimed_windows=claims)
+    cert = certify(workspace.sight_free, workspace.targets, guards, range_px, claimed_windows=_claims(state))
     phase_s["certify"] = time.perf_counter() - start
 
     start = time.perf_counter()
@@ -146,8 +150,7 @@ def certify_and_repair(state, workspace: Workspace, range_px: float, rng: np.ran
         raw_fraction = 1.0 if cert.n_targets == 0 else n_seen / cert.n_targets
     else:
         start = time.perf_counter()
-        claims = state.windows if len(state.windows) == len(guards) and len(guards) else None
-        raw = certify(workspace.grid.free, workspace.reachable, guards, range_px, claimed_windows=claims)
+        raw = certify(workspace.grid.free, workspace.reachable, guards, range_px, claimed_windows=_claims(state))
         raw_unseen, raw_fraction = raw.unseen_rc, raw.fraction
         phase_s["raw_certify"] = time.perf_counter() - start
     return Certified(guards, cert.n_targets, n_seen, unobservable, n_repair, float(raw_fraction), raw_unseen, phase_s)

@@ -18,6 +18,8 @@ covered stays covered, and the exact certificate and repair in ``place`` still r
 """
 from __future__ import annotations
 
+import heapq
+
 import numpy as np
 
 from gridplan.placement._state import CoverState
@@ -62,8 +64,6 @@ def select_for_target(state: CoverState, rng: np.random.Generator, n_needed: int
     that no other kept guard claims fit in the surplus (redundant ones always). The claims are subsets of the exact
     windows, so the exact certificate sees at least ``n_needed`` cells afterwards.
     """
-    import heapq
-
     n = len(state.guards)
     claims = [_claims(state, i) for i in range(n)]
     rank = rng.permutation(n)
