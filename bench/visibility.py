@@ -1,6 +1,6 @@
 """Visibility kernel vs tcod's field of view: viewpoints per second and accuracy.
 
-Compares, on the same (2R+1)^2 windows of a real office map, gridplan's batched JAX kernel
+Compares, on the same (2R+1)^2 windows of a real office map, gridplan's batched kernel (numba, the JAX kernel's rays bit for bit)
 with tcod's ``compute_fov`` (FOV_SHADOW and FOV_SYMMETRIC_SHADOWCAST, one call per
 viewpoint), all measured in this run. Accuracy of every method is measured against the exact
 reference (``gridplan.certify.exact_window``) on a sample of the same viewpoints:
@@ -82,16 +82,16 @@ def main() -> None:
         kernel = VisibilityKernel(grid.free, float(R))
         sample = cells[rng.choice(len(cells), args.accuracy_sample, replace=False)]
         exact = np.stack([exact_window(grid.free, v, float(R)) for v in sample])
-        acc = {"gridplan JAX kernel": accuracy(kernel.windows(sample), exact)}
+        acc = {"gridplan kernel": accuracy(kernel.windows(sample), exact)}
         for name, alg in TCOD_METHODS.items():
             acc[name] = accuracy(tcod_windows(grid.free, sample, R, alg), exact)
         for B in map(int, args.batches.split(",")):
             vps = cells[rng.choice(len(cells), B, replace=False)]
-            rates = {"gridplan JAX kernel": B / median_seconds(lambda: kernel.windows(vps), args.repeats)}
+            rates = {"gridplan kernel": B / median_seconds(lambda: kernel.windows(vps), args.repeats)}
             for name, alg in TCOD_METHODS.items():
                 rates[name] = B / median_seconds(lambda: tcod_windows(grid.free, vps, R, alg), args.repeats)
             for name, rate in rates.items():
-                ratio = rates["gridplan JAX kernel"] / rate
+                ratio = rates["gridplan kernel"] / rate
                 p, r = acc[name]
                 print(f"| {R} | {B} | {name} | {rate:,.0f} | {ratio:.2f} | {p:.4f} | {r:.4f} |")
     out.done("Visibility")

@@ -1,5 +1,6 @@
-"""Batched visibility windows and candidate gains: the jit-compiled layer over
-``gridplan.kernels.visibility`` and ``gridplan.kernels.bitset``.
+"""Batched visibility windows and candidate gains: the layer over the numba kernel
+(``gridplan.kernels.visibility_numba``, used on the CPU) and the JAX kernel it reproduces bit
+for bit (``gridplan.kernels.visibility`` with ``gridplan.kernels.bitset``, jit-compiled here).
 
 >>> import numpy as np
 >>> free = np.ones((5, 5), bool)
@@ -15,8 +16,11 @@ import jax.numpy as jnp
 import numpy as np
 
 from gridplan.errors import ParamError
-from gridplan.kernels.bitset import WORD_BITS, gains, pack_batch, subtract, unpack_batch
+from gridplan.kernels.bitset import WORD_BITS, pack_batch, subtract, unpack_batch
 from gridplan.kernels.visibility import octant_tables, visibility_words
+from gridplan.kernels.visibility_numba import gains as nb_gains
+from gridplan.kernels.visibility_numba import numba_tables, row_bits
+from gridplan.kernels.visibility_numba import windows as nb_windows
 
 
 def window_radius(range_px: float) -> int:
@@ -44,13 +48,6 @@ def _windows(padded_free, viewpoints_rc, range_px):
     return unpack_batch(_visible_words(padded_free, viewpoints_rc, range_px))
 
 
-@partial(jax.jit, static_argnames=("range_px",))
-def _gains(padded_free, padded_uncovered, viewpoints_rc, range_px):
-    words = _visible_words(padded_free, viewpoints_rc, range_px)
-    uncovered = pack_batch(_extract(padded_uncovered, viewpoints_rc, words.shape[0]))
-    return gains(words, uncovered), words
-
-
 @partial(jax.jit, donate_argnums=0)  # in place: 0.84 -> 0.30 ms per guard on a willow-sized map
 def _subtract_window(padded_uncovered, corner_rc, window):
     size = window.shape[0]
@@ -66,8 +63,14 @@ def padded_batch_size(n: int) -> int:
     return max(WORD_BITS, 1 << max(0, int(n - 1).bit_length()))
 
 
+def _aligned_columns(c0: int, c1: int, width: int) -> tuple[int, int]:
+    """Columns [c0, c1) widened to whole bytes of a row of ``width`` cells."""
+    return (c0 // 8) * 8, min(-(-c1 // 8) * 8, width)
+
+
 class Coverage:
-    """The uncovered target cells, kept on the device with the window margin.
+    """The uncovered target cells on the host with the window margin: a bool mask and the same
+    cells packed along the rows (``row_bits``, what the numba kernel reads), updated together.
 
     >>> cov = Coverage(np.ones((3, 3), bool), radius_px=1)
     >>> cov.count
@@ -77,31 +80,46 @@ class Coverage:
     def __init__(self, targets: np.ndarray, radius_px: int):
         self.radius_px = radius_px
         self.shape = targets.shape
-        self._padded = jnp.asarray(np.pad(np.asarray(targets, bool), radius_px))
+        self._mask = np.pad(np.asarray(targets, bool), radius_px)
+        self.bits = row_bits(self._mask)
+        self._device = None
 
     @property
     def padded(self) -> jnp.ndarray:
-        return self._padded
+        """The padded mask on the device (the JAX kernel's input), kept up to date from here on."""
+        if self._device is None:
+            self._device = jnp.asarray(self._mask)
+        return self._device
 
     @property
     def uncovered(self) -> np.ndarray:
         """Bool (H, W): targets not yet covered."""
         R = self.radius_px
         H, W = self.shape
-        return np.asarray(self._padded)[R : R + H, R : R + W]
+        return self._mask[R : R + H, R : R + W].copy()
 
     @property
     def count(self) -> int:
-        return int(jnp.sum(self._padded))
+        return int(np.count_nonzero(self._mask))
 
     def subtract(self, viewpoint_rc, window: np.ndarray) -> None:
         """Remove the cells of ``window`` (centred on ``viewpoint_rc``) from the uncovered set."""
-        corner = jnp.asarray(np.asarray(viewpoint_rc, dtype=np.int32))
-        self._padded = _subtract_window(self._padded, corner, jnp.asarray(window, bool))
+        r, c = int(viewpoint_rc[0]), int(viewpoint_rc[1])
+        window = np.asarray(window, bool)
+        size = window.shape[0]
+        self._mask[r : r + size, c : c + size] &= ~window
+        c0, c1 = _aligned_columns(c, c + size, self._mask.shape[1])
+        packed = np.packbits(self._mask[r : r + size, c0:c1], axis=1, bitorder="little")
+        self.bits.view(np.uint8)[r : r + size, c0 // 8 : c0 // 8 + packed.shape[1]] = packed
+        if self._device is not None:
+            corner = jnp.asarray(np.array([r, c], dtype=np.int32))
+            self._device = _subtract_window(self._device, corner, jnp.asarray(window))
 
 
 class VisibilityKernel:
-    """Visibility windows on one map and range, with the padded map kept on the device.
+    """Visibility windows on one map and range: the numba kernel
+    (``gridplan.kernels.visibility_numba``, the JAX kernel's rays bit for bit) over the map
+    padded with R blocked cells and packed along its rows, kept on the host.
 
     ``free``: bool (H, W), True where sight passes (free cells; unknown and walls block).
 
@@ -117,39 +135,61 @@ class VisibilityKernel:
         self.range_px = float(range_px)
         self.radius_px = window_radius(self.range_px)
         self.shape = free.shape
-        self._padded = jnp.asarray(np.pad(free, self.radius_px, constant_values=False))
+        self._free_bits = row_bits(np.pad(free, self.radius_px, constant_values=False))
+        self._tables = numba_tables(self.radius_px, self.range_px)
 
     @property
     def window_size(self) -> int:
         return 2 * self.radius_px + 1
 
-    def _batch(self, viewpoints_rc) -> tuple[jnp.ndarray, int]:
-        vps = np.asarray(viewpoints_rc, dtype=np.int32).reshape(-1, 2)
+    def _viewpoints(self, viewpoints_rc) -> np.ndarray:
+        vps = np.asarray(viewpoints_rc, dtype=np.int64).reshape(-1, 2)
         H, W = self.shape
         if (vps < 0).any() or (vps[:, 0] >= H).any() or (vps[:, 1] >= W).any():
             raise ParamError(f"viewpoints outside the {H}x{W} map")
-        padded = np.zeros((padded_batch_size(len(vps)), 2), dtype=np.int32)
-        padded[: len(vps)] = vps
-        return jnp.asarray(padded), len(vps)
+        return vps
 
     def windows(self, viewpoints_rc) -> np.ndarray:
         """Bool (B, 2R+1, 2R+1): window b centred on viewpoints_rc[b]."""
         if len(viewpoints_rc) == 0:
             return np.zeros((0, self.window_size, self.window_size), dtype=bool)
-        vps, n = self._batch(viewpoints_rc)
-        return np.asarray(_windows(self._padded, vps, self.range_px))[:n]
+        vps = self._viewpoints(viewpoints_rc)
+        words = nb_windows(self._free_bits, vps, self._tables)
+        shifts = np.arange(64, dtype=np.uint64)[None, :, None, None]
+        bits = ((words[:, None] >> shifts) & np.uint64(1)).astype(bool)
+        return bits.reshape((-1,) + words.shape[1:])[: len(vps)]
 
     __call__ = windows
 
     def gains(self, viewpoints_rc, coverage: Coverage) -> tuple[np.ndarray, "PackedWindows"]:
         """Newly covered target cells of each candidate (int (B,)) and their windows, packed."""
-        vps, n = self._batch(viewpoints_rc)
-        counts, words = _gains(self._padded, coverage.padded, vps, self.range_px)
-        return np.asarray(counts)[:n], PackedWindows(np.asarray(words), n)
+        vps = self._viewpoints(viewpoints_rc)
+        counts, words = nb_gains(self._free_bits, vps, self._tables, coverage.bits)
+        return counts, PackedWindows(words, len(vps))
+
+    def gains_in(self, viewpoints_rc, mask: np.ndarray, corner_rc) -> tuple[np.ndarray, "PackedWindows"]:
+        """Like ``gains``, counting the visible cells of ``mask`` (bool (h, w), a crop whose
+        top-left is map cell ``corner_rc``) instead of the uncovered set: the cost grows with
+        the candidates' windows, not with the map."""
+        vps = self._viewpoints(viewpoints_rc)
+        S = self.window_size
+        top, left = vps.min(axis=0)  # padded cells of the candidates' windows: [top, bottom + S)
+        bottom, right = vps.max(axis=0) + S
+        crop = np.zeros((bottom - top, right - left), dtype=bool)
+        r0 = int(corner_rc[0]) + self.radius_px - top
+        c0 = int(corner_rc[1]) + self.radius_px - left
+        h, w = mask.shape
+        rs = slice(max(r0, 0), min(r0 + h, crop.shape[0]))
+        cs = slice(max(c0, 0), min(c0 + w, crop.shape[1]))
+        if rs.start < rs.stop and cs.start < cs.stop:
+            crop[rs, cs] = mask[rs.start - r0 : rs.stop - r0, cs.start - c0 : cs.stop - c0]
+        counts, words = nb_gains(self._free_bits, vps, self._tables, row_bits(crop), (top, left))
+        return counts, PackedWindows(words, len(vps))
 
 
 class PackedWindows:
-    """Visibility windows of a batch, packed along the batch into uint32 words (S, S, W)."""
+    """Visibility windows of a batch, packed along the batch into uint64 words (W, S, S):
+    bit ``b % 64`` of word ``b // 64``."""
 
     def __init__(self, words: np.ndarray, n: int):
         self.words = words
@@ -159,8 +199,8 @@ class PackedWindows:
         """Bool (S, S): window of batch element b."""
         if not 0 <= b < self.n:
             raise IndexError(b)
-        word, bit = divmod(int(b), WORD_BITS)
-        return ((self.words[:, :, word] >> np.uint32(bit)) & np.uint32(1)).astype(bool)
+        word, bit = divmod(int(b), 64)
+        return ((self.words[word] >> np.uint64(bit)) & np.uint64(1)).astype(bool)
 
 
 def visibility_windows(free: np.ndarray, viewpoints_rc: np.ndarray, range_px: float) -> np.ndarray:
@@ -170,3 +210,20 @@ def visibility_windows(free: np.ndarray, viewpoints_rc: np.ndarray, range_px: fl
     cells outside the map are False and a free viewpoint sees its own cell.
     """
     return VisibilityKernel(free, range_px).windows(viewpoints_rc)
+
+
+def visibility_windows_jax(free: np.ndarray, viewpoints_rc: np.ndarray, range_px: float) -> np.ndarray:
+    """``visibility_windows`` by the JAX kernel (``gridplan.kernels.visibility``): the same
+    windows; the reference the numba kernel is tested against, and the kernel for an
+    accelerator."""
+    R = window_radius(float(range_px))
+    vps = np.asarray(viewpoints_rc, dtype=np.int32).reshape(-1, 2)
+    if len(vps) == 0:
+        return np.zeros((0, 2 * R + 1, 2 * R + 1), dtype=bool)
+    H, W = np.shape(free)
+    if (vps < 0).any() or (vps[:, 0] >= H).any() or (vps[:, 1] >= W).any():
+        raise ParamError(f"viewpoints outside the {H}x{W} map")
+    batch = np.zeros((padded_batch_size(len(vps)), 2), dtype=np.int32)
+    batch[: len(vps)] = vps
+    padded = jnp.asarray(np.pad(np.asarray(free, bool), R, constant_values=False))
+    return np.asarray(_windows(padded, jnp.asarray(batch), float(range_px)))[: len(vps)]

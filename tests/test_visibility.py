@@ -7,7 +7,7 @@ from hypothesis import given, settings, strategies as st
 from gridplan.certify import exact_window
 from gridplan.errors import ParamError
 from gridplan.kernels.visibility import octant_tables, visibility_from_windows
-from gridplan.visibility import VisibilityKernel, _windows, visibility_windows
+from gridplan.visibility import Coverage, VisibilityKernel, _windows, visibility_windows, visibility_windows_jax
 
 
 def _grid(rows: str) -> np.ndarray:
@@ -158,15 +158,57 @@ def test_visibility_jit_equals_plain_call():
     assert (plain == jitted).all()
 
 
-def test_visibility_new_batch_same_shape_does_not_recompile():
-    """A second call with other viewpoints of the same batch size reuses the compiled kernel."""
+def test_visibility_jax_new_batch_same_shape_does_not_recompile():
+    """A second call of the JAX kernel with other viewpoints of the same batch size reuses
+    the compiled kernel."""
     free = np.ones((40, 40), bool)
-    kernel = VisibilityKernel(free, 6.0)
-    kernel.windows(np.array([[5, 5], [6, 7], [8, 9]]))
+    visibility_windows_jax(free, np.array([[5, 5], [6, 7], [8, 9]]), 6.0)
     before = _windows._cache_size()
-    kernel.windows(np.array([[20, 20], [30, 31], [1, 2]]))
-    kernel.windows(np.array([[10, 10], [11, 12]]))  # same bucket of 32
+    visibility_windows_jax(free, np.array([[20, 20], [30, 31], [1, 2]]), 6.0)
+    visibility_windows_jax(free, np.array([[10, 10], [11, 12]]), 6.0)  # same bucket of 32
     assert _windows._cache_size() == before
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), density=st.floats(0.0, 0.5), range_px=st.floats(1.0, 40.0),
+       n=st.integers(1, 140))
+def test_visibility_numba_equals_jax_and_counts_gains(seed, density, range_px, n):
+    """The numba kernel gives the JAX kernel's windows bit for bit (batches over 64 too), and
+    its gains are the visible cells of the uncovered set / of a crop."""
+    rng = np.random.default_rng(seed)
+    H, W = rng.integers(3, 70, 2)
+    free = rng.random((H, W)) >= density
+    vps = np.stack([rng.integers(0, H, n), rng.integers(0, W, n)], axis=1)
+    kernel = VisibilityKernel(free, range_px)
+    got = kernel.windows(vps)
+    assert (got == visibility_windows_jax(free, vps, range_px)).all()
+    R = kernel.radius_px
+    uncovered = rng.random((H, W)) > 0.4
+    padded = np.pad(uncovered, R)
+    expected = [np.count_nonzero(got[b] & padded[r : r + 2 * R + 1, c : c + 2 * R + 1]) for b, (r, c) in enumerate(vps)]
+    gains, packed = kernel.gains(vps, Coverage(uncovered, R))
+    assert gains.tolist() == expected
+    assert all((packed[b] == got[b]).all() for b in range(n))
+    r0, c0 = int(rng.integers(0, H)), int(rng.integers(0, W))
+    crop = uncovered[r0 : r0 + 9, c0 : c0 + 13]
+    only = np.zeros_like(padded)
+    only[r0 + R : r0 + R + crop.shape[0], c0 + R : c0 + R + crop.shape[1]] = crop
+    expected = [np.count_nonzero(got[b] & only[r : r + 2 * R + 1, c : c + 2 * R + 1]) for b, (r, c) in enumerate(vps)]
+    assert kernel.gains_in(vps, crop, (r0, c0))[0].tolist() == expected
+
+
+def test_coverage_subtract_keeps_mask_and_bits_together():
+    rng = np.random.default_rng(5)
+    targets = rng.random((30, 45)) > 0.2
+    cov = Coverage(targets, 4)
+    for r, c in [(0, 0), (29, 44), (10, 20), (3, 40)]:
+        window = rng.random((9, 9)) > 0.5
+        cov.subtract((r, c), window)
+        targets[max(r - 4, 0) : r + 5, max(c - 4, 0) : c + 5] &= ~window[max(4 - r, 0) : 9 - max(r + 5 - 30, 0), max(4 - c, 0) : 9 - max(c + 5 - 45, 0)]
+    assert (cov.uncovered == targets).all()
+    assert cov.count == targets.sum()
+    from gridplan.kernels.visibility_numba import row_bits
+    assert (cov.bits == row_bits(np.pad(targets, 4))).all()
 
 
 def test_visibility_rejects_bad_range_and_viewpoints():

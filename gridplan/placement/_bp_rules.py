@@ -16,26 +16,10 @@ from gridplan.placement._state import CoverState, border_of
 
 
 def _region_gains(state: CoverState, region: Region, candidates: np.ndarray):
-    """Kernel gains counted inside the region only, and the candidates' packed windows.
-
-    The windows come from the kernel; the region cells of each are counted on the host in the
-    region's bounding box, so the cost does not grow with the map (a map-sized coverage mask
-    per call made BP quadratic on large maps).
-    """
-    _, packed = state.kernel.gains(candidates, state.coverage)
-    R = state.radius_px
-    h, w = region.mask.shape
-    gains = np.zeros(len(candidates), dtype=np.int64)
-    for b, (r, c) in enumerate(np.asarray(candidates, dtype=np.int64).reshape(-1, 2)):
-        # overlap of the window rows r-R..r+R with the box rows r0..r0+h (same for columns)
-        top, left = max(r - R, region.r0), max(c - R, region.c0)
-        bottom, right = min(r + R + 1, region.r0 + h), min(c + R + 1, region.c0 + w)
-        if top >= bottom or left >= right:
-            continue
-        window = packed[b][top - r + R : bottom - r + R, left - c + R : right - c + R]
-        box = region.mask[top - region.r0 : bottom - region.r0, left - region.c0 : right - region.c0]
-        gains[b] = np.count_nonzero(window & box)
-    return gains, packed
+    """Kernel gains counted inside the region only (its cells are uncovered ones), and the
+    candidates' packed windows; the region is read in its bounding box, so the cost does not
+    grow with the map (a map-sized coverage mask per call made BP quadratic on large maps)."""
+    return state.kernel.gains_in(candidates, region.mask, (region.r0, region.c0))
 
 
 def _add(state: CoverState, guard, window, seen_rc=None) -> None:

@@ -1,8 +1,9 @@
 """Placement state shared by the methods: guards so far and the uncovered target cells.
 
 Guard windows are kernel windows completed exactly at their shadow edges
-(``_exact.complete_window``), so they stay subsets of the exact windows. The uncovered set lives twice: on the device (``Coverage``, for batched gains) and as a host
-mirror (``uncovered``, for sampling), updated together by ``add_guard``. ``border`` (uncovered
+(``_exact.complete_window``), so they stay subsets of the exact windows. The uncovered set lives twice: packed
+along the rows with the window margin (``Coverage``, for batched gains) and as a plain mask
+(``uncovered``, for sampling), updated together by ``add_guard``. ``border`` (uncovered
 cells with a 4-neighbour that is covered, blocked or off the map) is kept up to date locally.
 
 >>> import numpy as np
