@@ -12,7 +12,8 @@ when a move removing one of its new edges improves it. Route lengths are summed 
 may differ.
 
 Routes live in an ``(m, N)`` array with ``sizes``; ``route_of``, ``index``, ``prev``, ``next``
-say where each point is.
+say where each point is. Route ``s`` is closed at its own dock ``docks[s]`` (one start shared by
+all robots: every entry the same point); the docks stay fixed, guards move between routes.
 """
 from __future__ import annotations
 
@@ -25,10 +26,11 @@ _JIT = dict(cache=True, nogil=True)
 
 
 @nb.njit(**_JIT)
-def _length(R, size, s, dist, depot):
+def _length(R, size, s, dist, docks):
     k = size[s]
     if k == 0:
         return 0.0
+    depot = docks[s]
     total = dist[depot, R[s, 0]]
     for i in range(k - 1):
         total += dist[R[s, i], R[s, i + 1]]
@@ -47,8 +49,9 @@ def _update(R, size, s, depot, route_of, index, prev, nxt):
 
 
 @nb.njit(**_JIT)
-def _tour_of(R, size, s, depot, buf):
+def _tour_of(R, size, s, docks, buf):
     k = size[s]
+    depot = docks[s]
     buf[0] = depot
     for i in range(k):
         buf[i + 1] = R[s, i]
@@ -87,21 +90,21 @@ def _lex_less(v, a, b, c, bv, ba, bb, bc):
 
 
 @nb.njit(**_JIT)
-def minmax_ls(R, size, dist, depot, nearest, relocate, exchange, max_moves, tol):
-    """In place on ``R`` / ``size`` (routes already 2-opted by the caller); returns the
-    lengths ``(m,)``."""
+def minmax_ls(R, size, dist, docks, nearest, relocate, exchange, max_moves, tol):
+    """In place on ``R`` / ``size`` (routes already 2-opted by the caller; route ``s`` closed at
+    ``docks[s]``); returns the lengths ``(m,)``."""
     m = size.shape[0]
     N = dist.shape[0]
     K = nearest.shape[1]
     lengths = np.empty(m)
     for s in range(m):
-        lengths[s] = _length(R, size, s, dist, depot)
+        lengths[s] = _length(R, size, s, dist, docks)
     route_of = np.full(N, -1, np.int64)
     index = np.zeros(N, np.int64)
-    prev = np.full(N, depot, np.int64)
-    nxt = np.full(N, depot, np.int64)
+    prev = np.full(N, -1, np.int64)
+    nxt = np.full(N, -1, np.int64)
     for s in range(m):
-        _update(R, size, s, depot, route_of, index, prev, nxt)
+        _update(R, size, s, docks[s], route_of, index, prev, nxt)
     buf = np.empty(N + 2, np.int64)
     for _ in range(max_moves):
         r = 0
@@ -111,6 +114,7 @@ def minmax_ls(R, size, dist, depot, nearest, relocate, exchange, max_moves, tol)
         P = size[r]
         if P == 0:
             break
+        depot = docks[r]
         inf = np.inf
         # relocation
         rv, rp, rs, rq = inf, -1, -1, -1
@@ -135,9 +139,10 @@ def minmax_ls(R, size, dist, depot, nearest, relocate, exchange, max_moves, tol)
                         worse = max(left, lengths[s] + cost)
                         if _lex_less(worse, s, p, place, rv, rs, rp, rq):
                             rv, rs, rp, rq = worse, s, p, place
-                for s in range(m):                 # empty routes
+                for s in range(m):                 # empty routes, closed at their own docks
                     if s != r and size[s] == 0:
-                        cost = dist[depot, g] + dist[g, depot] - dist[depot, depot]
+                        dock = docks[s]
+                        cost = dist[dock, g] + dist[g, dock] - dist[dock, dock]
                         worse = max(left, lengths[s] + cost)
                         if _lex_less(worse, s, p, 0, rv, rs, rp, rq):
                             rv, rs, rp, rq = worse, s, p, 0
@@ -185,7 +190,7 @@ def minmax_ls(R, size, dist, depot, nearest, relocate, exchange, max_moves, tol)
             R[s, q] = g
         for which in range(2):
             t = r if which == 0 else s
-            k = _tour_of(R, size, t, depot, buf)
+            k = _tour_of(R, size, t, docks, buf)
             if kind == 0 and which == 0:
                 redo = _improves_at(buf, k, p, dist, tol)
             elif kind == 0:
@@ -199,6 +204,6 @@ def minmax_ls(R, size, dist, depot, nearest, relocate, exchange, max_moves, tol)
                     R[t, i] = buf[i + 1]
         for which in range(2):
             t = r if which == 0 else s
-            lengths[t] = _length(R, size, t, dist, depot)
-            _update(R, size, t, depot, route_of, index, prev, nxt)
+            lengths[t] = _length(R, size, t, dist, docks)
+            _update(R, size, t, docks[t], route_of, index, prev, nxt)
     return lengths

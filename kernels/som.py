@@ -64,8 +64,9 @@ class SOMProblem(NamedTuple):
     xy: jax.Array        # (N, 2) coordinates: the Euclidean space; start directions in graph mode
     dist: jax.Array      # (N, N) shortest-path lengths (graph mode; Euclidean in euclidean mode)
     dist_to: jax.Array   # (N, N) ``dist.T``: row ``x`` holds every point's distance to ``x``
-    guards: jax.Array    # (n_pad,) int32 point indices of the guards (every point but the depot)
-    depot: jax.Array     # () int32
+    guards: jax.Array    # (n_pad,) int32 point indices of the guards (every point but the docks)
+    depot: jax.Array     # () int32: the depot, or the first dock
+    docks: jax.Array     # (1,) int32 one depot shared by every ring, or (m,) ring r's own dock
     scale: jax.Array     # () largest depot-to-point distance
     stop_distance: jax.Array  # () termination distance
     n_guards: jax.Array  # () int32 real guards (the first n_guards of ``guards``)
@@ -97,34 +98,41 @@ class _State(NamedTuple):
     converged: jax.Array               # () bool
 
 
-def make_problem(xy, dist, *, depot: int, stop_distance=None, stop_fraction: float = 1e-3,
+def make_problem(xy, dist, *, depot, stop_distance=None, stop_fraction: float = 1e-3,
                  pad_to: int | None = None) -> SOMProblem:
     """Pack validated host arrays into a :class:`SOMProblem` (float32). ``dist=None``: Euclidean.
 
-    ``pad_to``: pad to this many guards (at least the real count) so that problems of
-    different sizes share one compiled kernel.
+    ``depot``: one point index (every ring passes through it), or one dock per ring (a
+    sequence of ``m``; the docks are no guards). ``pad_to``: pad to this many guards (at least
+    the real count) so that problems of different sizes share one compiled kernel.
     """
     xy = np.asarray(xy, np.float64)
     if dist is None:
         dist = np.linalg.norm(xy[:, None, :] - xy[None, :, :], axis=-1)
     dist = np.asarray(dist, np.float64)
+    docks = np.atleast_1d(np.asarray(depot, np.int32))
+    if (docks == docks[0]).all():
+        docks = docks[:1]
+    depot = int(docks[0])
+    is_dock = np.zeros(xy.shape[0], bool)
+    is_dock[docks] = True
     n_points = xy.shape[0]
-    n = n_points - 1
+    n = n_points - int(is_dock.sum())
     n_pad = n if pad_to is None else int(pad_to)
     if n_pad < n:
         raise ValueError(f"pad_to={n_pad} is below the {n} guards")
-    N = n_pad + 1
+    N = n_pad + (n_points - n)          # the guards, padded, and the docks
     xy_p = np.empty((N, 2), np.float32)
     xy_p[:n_points] = xy
     xy_p[n_points:] = xy[depot]
     dist_p = np.zeros((N, N), np.float32)
     dist_p[:n_points, :n_points] = dist
     guards = np.full(n_pad, depot, np.int32)
-    guards[:n] = [i for i in range(n_points) if i != depot]
-    scale = max(float(np.float32(dist_p[depot].max())), 1e-12)
+    guards[:n] = np.flatnonzero(~is_dock)
+    scale = max(float(np.float32(dist_p[docks].max())), 1e-12)
     stop = stop_fraction * np.float32(scale) if stop_distance is None else stop_distance
     return SOMProblem(jnp.asarray(xy_p), jnp.asarray(dist_p), jnp.asarray(np.ascontiguousarray(dist_p.T)),
-                      jnp.asarray(guards), jnp.int32(depot),
+                      jnp.asarray(guards), jnp.int32(depot), jnp.asarray(docks),
                       jnp.float32(scale), jnp.float32(stop), jnp.int32(n))
 
 
@@ -146,13 +154,19 @@ def _shift(nr):
     return jax.tree.map(lambda z: jnp.roll(z, -1, axis=-1), nr)
 
 
-def _ring_length(space, prob, ring, M):
-    """Length depot -> ring[..., 0] -> ... -> ring[..., M-1] -> depot (the first M slots)."""
+def _ring_length(space, prob, ring, M, dock):
+    """Length dock -> ring[..., 0] -> ... -> ring[..., M-1] -> dock (the first M slots);
+    ``dock``: a scalar, or one per ring of ``ring``'s leading axis."""
     inner = space.between(prob, ring, _shift(ring))
     slots = jnp.arange(inner.shape[-1])
     inner = jnp.where(slots < M - 1, inner, 0.0).sum(-1)
     first = jax.tree.map(lambda z: z[..., 0], ring)
-    return inner + (space.dist_to(prob, first, prob.depot) + space.dist_to(prob, _last(ring, M - 1), prob.depot))
+    return inner + (space.dist_to(prob, first, dock) + space.dist_to(prob, _last(ring, M - 1), dock))
+
+
+def _ring_docks(prob, m):
+    """The dock of each of the ``m`` rings: the shared depot (a scalar), or ``(m,)`` own docks."""
+    return prob.depot if prob.docks.shape[0] == 1 else prob.docks
 
 
 class _Euclidean:
@@ -160,8 +174,9 @@ class _Euclidean:
     def init(key, prob: SOMProblem, m: int, M_pad: int, M, n, radius):
         theta0 = jax.random.uniform(key, (), maxval=2 * jnp.pi)
         theta = theta0 + 2 * jnp.pi * jnp.arange(m) / m                      # (m,) ring directions
-        cx = prob.xy[prob.depot, 0] + radius * jnp.cos(theta)
-        cy = prob.xy[prob.depot, 1] + radius * jnp.sin(theta)
+        dock = _ring_docks(prob, m)
+        cx = prob.xy[dock, 0] + radius * jnp.cos(theta)
+        cy = prob.xy[dock, 1] + radius * jnp.sin(theta)
         phi = theta[:, None] + jnp.pi + 2 * jnp.pi * (jnp.arange(M_pad) + 1) / (M + 1).astype(jnp.float32)
         return PointNeurons(cx[:, None] + radius * jnp.cos(phi), cy[:, None] + radius * jnp.sin(phi))
 
@@ -193,6 +208,8 @@ def _safe(x):
 class _Graph:
     @staticmethod
     def init(key, prob: SOMProblem, m: int, M_pad: int, M, n, radius):
+        if prob.docks.shape[0] > 1:
+            return _Graph.init_docks(key, prob, m, M_pad, M, n, radius)
         n_pad = prob.guards.shape[0]
         rel = prob.xy[prob.guards] - prob.xy[prob.depot]
         angle = jnp.where(jnp.arange(n_pad) < n, jnp.arctan2(rel[:, 1], rel[:, 0]), jnp.inf)
@@ -203,6 +220,21 @@ class _Graph:
         length = prob.dist[prob.depot, target]
         t = jnp.where(length > 0, jnp.minimum(radius / _safe(length), 0.5), 0.0)
         a = jnp.full((m, M_pad), prob.depot, jnp.int32)
+        return EdgeNeurons(a, target.astype(jnp.int32), t, length)
+
+    @staticmethod
+    def init_docks(key, prob: SOMProblem, m: int, M_pad: int, M, n, radius):
+        """Several docks: ring ``r`` starts as a small loop around its own dock, its neurons on
+        the paths toward the guards in angular order around that dock."""
+        n_pad = prob.guards.shape[0]
+        rel = prob.xy[prob.guards][None] - prob.xy[prob.docks][:, None]      # (m, n_pad, 2)
+        angle = jnp.where(jnp.arange(n_pad) < n, jnp.arctan2(rel[..., 1], rel[..., 0]), jnp.inf)
+        by_angle = prob.guards[jnp.argsort(angle, axis=1)]                     # (m, n_pad)
+        offset = jax.random.randint(key, (m, 1), 0, n)
+        target = jnp.take_along_axis(by_angle, (jnp.arange(M_pad) * n // M + offset) % n, axis=1)
+        a = jnp.broadcast_to(prob.docks[:, None], (m, M_pad)).astype(jnp.int32)
+        length = prob.dist[a, target]
+        t = jnp.where(length > 0, jnp.minimum(radius / _safe(length), 0.5), 0.0)
         return EdgeNeurons(a, target.astype(jnp.int32), t, length)
 
     @staticmethod
@@ -267,6 +299,8 @@ def som_winners(key: jax.Array, prob: SOMProblem, *, m: int, params: SOMParams, 
     sorting guards by winner gives the routes (ring ``winner // M_pad``, in slot order).
     """
     space = _SPACES[mode]
+    if prob.docks.shape[0] not in (1, m):
+        raise ValueError(f"{prob.docks.shape[0]} docks for {m} rings")
     n_pad = prob.guards.shape[0]
     M_pad = params.neurons_per_ring(n_pad, m)
     n = prob.n_guards
@@ -302,7 +336,8 @@ def som_winners(key: jax.Array, prob: SOMProblem, *, m: int, params: SOMParams, 
         moved = space.move(prob, old, x, frac, space.toward(prob, old, x))
         ring = jax.tree.map(lambda new, o: jnp.where(moving, new, o), moved, old)
         neurons = jax.tree.map(lambda z, row: jnp.where(rings[:, None] == r, row, z), neurons, ring)
-        length = jnp.where(rings == r, _ring_length(space, prob, ring, M), length)
+        dock = prob.depot if prob.docks.shape[0] == 1 else prob.docks[r]
+        length = jnp.where(rings == r, _ring_length(space, prob, ring, M, dock), length)
         win = r * M_pad + j
         sequence = jax.lax.dynamic_update_index_in_dim(sequence, win, i, 0)
         return (neurons, length, inhibited | (flat_index == win), sequence, gain, order,
@@ -326,7 +361,7 @@ def som_winners(key: jax.Array, prob: SOMProblem, *, m: int, params: SOMParams, 
 
     k_init, key = jax.random.split(key)
     neurons = space.init(k_init, prob, m, M_pad, M, n, params.init_radius_fraction * prob.scale)
-    length = _ring_length(space, prob, neurons, M)
+    length = _ring_length(space, prob, neurons, M, _ring_docks(prob, m))
     zeros = jnp.zeros(n_pad, jnp.int32)
     state = _State(neurons, length, gain0, key, jnp.int32(0), zeros, zeros, jnp.bool_(False))
     state = jax.lax.while_loop(lambda s: (s.epoch < params.max_epochs) & ~s.converged, epoch, state)

@@ -124,14 +124,16 @@ def two_opt_tour_compiled(t, size, dist, tol, max_steps):
             b -= 1
 
 
-def two_opt_routes(routes, dist: np.ndarray, depot: int, *, tol: float = 1e-9) -> list[list[int]]:
+def two_opt_routes(routes, dist: np.ndarray, depot, *, tol: float = 1e-9) -> list[list[int]]:
     """2-opt each route (a list of guards, depot excluded); returns new lists (compiled; the
-    same tours as :func:`two_opt_batch`)."""
+    same tours as :func:`two_opt_batch`). ``depot``: one point for every route, or a sequence
+    of one dock per route."""
     D = dist if (dist.dtype == np.float64 and dist.flags.c_contiguous) else np.ascontiguousarray(dist, np.float64)
+    docks = np.broadcast_to(np.asarray(depot, np.int64), (len(routes),))
     out = []
-    for r in routes:
+    for r, dock in zip(routes, docks):
         t = np.empty(len(r) + 2, np.int64)
-        t[0] = t[-1] = depot
+        t[0] = t[-1] = dock
         t[1:-1] = r
         two_opt_tour_compiled(t, len(r), D, float(tol), 100_000)
         out.append(t[1:-1].tolist())

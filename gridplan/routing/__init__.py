@@ -12,10 +12,12 @@ _EXPORTS = {
     "MinMaxResult": "gridplan.routing.result",
     "RouteSet": "gridplan.routing.result",
     "solve_minmax": "gridplan.routing.solve",
+    "mission_costs": "gridplan.routing.costs",
+    "mission_time_s": "gridplan.routing.costs",
 }
 
 __all__ = ["LocalSearchParams", "MinMaxResult", "RouteSet", "RoutingParams", "SOMParams",
-           "solve_minmax"]
+           "mission_costs", "mission_time_s", "solve_minmax"]
 
 
 __getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)

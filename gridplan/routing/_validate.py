@@ -40,7 +40,17 @@ def check_seeds(seeds) -> tuple[int, ...]:
     return out
 
 
-def check_distances(distances, n: int, depot: int) -> np.ndarray:
+def check_docks(depot, n: int, m: int) -> np.ndarray:
+    """``(m,)`` int64 docks from one depot index or a sequence of ``m`` (one per robot)."""
+    if np.ndim(depot) == 0:
+        return np.full(m, check_int("depot", depot, low=0, high=n - 1), np.int64)
+    docks = list(depot)
+    if len(docks) != m:
+        raise ParamError(f"depot must be one point or one dock per robot: got {len(docks)} docks for {m} robots")
+    return np.array([check_int(f"depot[{r}]", d, low=0, high=n - 1) for r, d in enumerate(docks)], np.int64)
+
+
+def check_distances(distances, n: int, docks) -> np.ndarray:
     d = np.asarray(distances, dtype=float)
     if d.shape != (n, n):
         raise ParamError(f"distances must have shape ({n}, {n}) to match points, got {d.shape}")
@@ -48,10 +58,11 @@ def check_distances(distances, n: int, depot: int) -> np.ndarray:
         if mask.any():
             i, j = np.argwhere(mask)[0]
             raise ParamError(f"distances[{i}, {j}] = {d[i, j]} is {what}")
-    unreachable = np.flatnonzero(np.isinf(d[depot]) | np.isinf(d[:, depot]))
-    if unreachable.size:
-        raise ParamError(f"point {unreachable[0]} is unreachable from the depot {depot} "
-                         f"(infinite distance)")
+    for depot in dict.fromkeys(np.atleast_1d(docks).tolist()):
+        unreachable = np.flatnonzero(np.isinf(d[depot]) | np.isinf(d[:, depot]))
+        if unreachable.size:
+            raise ParamError(f"point {unreachable[0]} is unreachable from the depot {depot} "
+                             f"(infinite distance)")
     if np.isinf(d).any():
         i, j = np.argwhere(np.isinf(d))[0]
         raise ParamError(f"distances[{i}, {j}] is infinite although both are reachable from the depot")

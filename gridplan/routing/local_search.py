@@ -7,6 +7,9 @@ better one (relocation on a tie) if that is shorter than the longest route was, 
 changed routes. Stop when no move shortens the longest route. Each accepted move makes the sorted
 route lengths lexicographically smaller, so the search ends.
 
+Several docks: ``depot`` may be one point index (every robot starts there) or one per route
+(route ``s`` closed at ``depot[s]``, :func:`route_docks`); the docks stay fixed.
+
 Candidate lists (a granular neighbourhood): a guard is only tried next to, or swapped with, its
 ``LocalSearchParams.neighbours`` nearest points (:func:`nearest_points`); an empty route is
 always a candidate. With ``neighbours=None`` every place in every other route is tried. Ties go
@@ -31,6 +34,26 @@ from gridplan.kernels.two_opt import improves_at, two_opt_routes
 from gridplan.routing.params import LocalSearchParams
 
 
+def route_docks(depot, m: int) -> np.ndarray:
+    """``(m,)`` int64: the dock of each route, from one shared depot or one per route.
+
+    >>> route_docks(0, 3).tolist(), route_docks([4, 5], 2).tolist()
+    ([0, 0, 0], [4, 5])
+    """
+    docks = np.asarray(depot, np.int64)
+    if docks.ndim == 0:
+        return np.full(m, int(docks), np.int64)
+    if docks.shape != (m,):
+        raise ValueError(f"{docks.size} docks for {m} routes")
+    return docks.copy()
+
+
+def route_lengths(routes, dist: np.ndarray, depot) -> np.ndarray:
+    """``(m,)``: each route's closed length from its dock (``depot``: shared or per route)."""
+    docks = route_docks(depot, len(routes))
+    return np.array([route_length(r, dist, int(d)) for r, d in zip(routes, docks)])
+
+
 def route_length(route, dist: np.ndarray, depot: int) -> float:
     """Length of the closed tour depot -> route -> depot."""
     tour = _tour(route, depot)
@@ -41,45 +64,49 @@ def _tour(route, depot) -> np.ndarray:
     return np.concatenate([[depot], np.asarray(route, dtype=np.int64), [depot]])
 
 
-def nearest_points(dist: np.ndarray, depot: int, k: int | None) -> np.ndarray:
-    """``(N, k)``: each point's ``k`` nearest other points, the depot excluded (nearest first,
-    ties by index); ``k=None`` (or ``k >= N - 2``): all of them, in index order.
+def nearest_points(dist: np.ndarray, depot, k: int | None) -> np.ndarray:
+    """``(N, k)``: each point's ``k`` nearest other points, the depot (or every dock, given a
+    sequence) excluded (nearest first, ties by index); ``k=None`` (or ``k`` >= the number of
+    other guards): all of them, in index order. The docks' own rows are never asked.
 
     >>> d = np.abs(np.subtract.outer([0., 5, 1, 2], [0., 5, 1, 2]))
     >>> nearest_points(d, depot=0, k=1).ravel().tolist()
     [2, 3, 3, 2]
     """
     N = dist.shape[0]
-    keep = min(N - 2, N - 2 if k is None else int(k))
+    is_dock = np.zeros(N, bool)
+    is_dock[np.asarray(depot, np.int64)] = True
+    others_count = N - 1 - int(is_dock.sum())
+    keep = min(others_count, others_count if k is None else int(k))
     if keep <= 0:
         return np.zeros((N, 0), np.int64)
-    if k is None or keep == N - 2:
+    if k is None or keep == others_count:
         order = np.broadcast_to(np.arange(N), (N, N))
     else:
         order = np.argsort(dist, axis=1, kind="stable")
-    others = (order != np.arange(N)[:, None]) & (order != depot)
-    others[depot, np.flatnonzero(others[depot])[-1]] = False   # the depot's row (never asked)
-    return order[others].reshape(N, N - 2)[:, :keep]
+    others = (order != np.arange(N)[:, None]) & ~is_dock[order]
+    first = np.argsort(~others, axis=1, kind="stable")[:, :keep]   # each row's first `keep` others
+    return np.take_along_axis(order, first, axis=1)
 
 
 class _Positions:
     """Where each point is: its route, index in that route's list, and tour neighbours.
 
-    The depot belongs to no route (``route == -1``)."""
+    The docks belong to no route (``route == -1``)."""
 
-    def __init__(self, routes, n_points: int, depot: int):
+    def __init__(self, routes, n_points: int, docks: np.ndarray):
         self.route = np.full(n_points, -1, np.int64)
         self.index = np.zeros(n_points, np.int64)
-        self.prev = np.full(n_points, depot, np.int64)
-        self.next = np.full(n_points, depot, np.int64)
-        self.depot = depot
+        self.prev = np.full(n_points, -1, np.int64)
+        self.next = np.full(n_points, -1, np.int64)
+        self.docks = docks
         for s, r in enumerate(routes):
             self.update(s, r)
 
     def update(self, s: int, route) -> None:
         if not route:
             return
-        tour = _tour(route, self.depot)
+        tour = _tour(route, self.docks[s])
         g = tour[1:-1]
         self.route[g], self.index[g] = s, np.arange(len(g))
         self.prev[g], self.next[g] = tour[:-2], tour[2:]
@@ -121,7 +148,7 @@ def _first_best(worse, route, place):
     return value, int(first // worse.shape[1]), int(route.ravel()[first]), int(place.ravel()[first])
 
 
-def _best_relocate(routes, lengths, r, dist, a: _Around, depot: int):
+def _best_relocate(routes, lengths, r, dist, a: _Around, docks: np.ndarray):
     """(new longer of the two, guard position, target route, insert position) or None."""
     u = [a.w_prev, a.w]                                   # insert before w, after w
     v = [a.w, a.w_next]
@@ -130,8 +157,8 @@ def _best_relocate(routes, lengths, r, dist, a: _Around, depot: int):
     empty = [s for s in range(len(routes)) if s != r and not routes[s]]
     if empty:                                             # into an empty route
         shape = (len(a.g), len(empty))
-        u.append(np.full(shape, depot))
-        v.append(np.full(shape, depot))
+        u.append(np.broadcast_to(docks[empty], shape))
+        v.append(np.broadcast_to(docks[empty], shape))
         route.append(np.broadcast_to(np.array(empty, np.int64), shape))
         place.append(np.zeros(shape, np.int64))
     u, v, route, place = (np.concatenate(x, axis=1) for x in (u, v, route, place))
@@ -156,55 +183,59 @@ def _best_exchange(lengths, r, dist, a: _Around):
     return _first_best(worse, a.route, a.index)
 
 
-def minmax_local_search(routes, dist: np.ndarray, depot: int,
+def minmax_local_search(routes, dist: np.ndarray, depot,
                         params: LocalSearchParams = LocalSearchParams(), *,
                         nearest: np.ndarray | None = None):
-    """Improve ``routes`` (lists of guards, depot excluded) for the longest route; compiled
+    """Improve ``routes`` (lists of guards, docks excluded) for the longest route; compiled
     (``gridplan.kernels.minmax_ls``), the moves of :func:`minmax_local_search_reference`.
 
-    ``nearest``: the candidate lists, ``nearest_points(dist, depot, params.neighbours)``
-    (computed here when not given; pass it to share it between seeds).
-    Returns ``(routes, lengths)``: new lists and their closed-tour lengths.
+    ``depot``: the shared depot, or one dock per route. ``nearest``: the candidate lists,
+    ``nearest_points(dist, depot, params.neighbours)`` (computed here when not given; pass it
+    to share it between seeds). Returns ``(routes, lengths)``: new lists and their closed-tour
+    lengths.
     """
     from gridplan.kernels.minmax_ls import minmax_ls
 
+    docks = route_docks(depot, len(routes))
     if nearest is None:
-        nearest = nearest_points(dist, depot, params.neighbours)
+        nearest = nearest_points(dist, docks, params.neighbours)
     D = dist if (dist.dtype == np.float64 and dist.flags.c_contiguous) else np.ascontiguousarray(dist, np.float64)
-    routes = two_opt_routes([list(r) for r in routes], D, depot)
+    routes = two_opt_routes([list(r) for r in routes], D, docks)
     m, N = len(routes), D.shape[0]
     R = np.zeros((m, N), np.int64)
     size = np.array([len(r) for r in routes], np.int64)
     for s, r in enumerate(routes):
         R[s, :len(r)] = r
-    minmax_ls(R, size, D, int(depot), np.ascontiguousarray(nearest, np.int64), bool(params.relocate),
+    minmax_ls(R, size, D, docks, np.ascontiguousarray(nearest, np.int64), bool(params.relocate),
               bool(params.exchange), int(params.max_moves), float(params.tol))
     routes = [R[s, :size[s]].tolist() for s in range(m)]
-    return routes, [route_length(r, D, depot) for r in routes]
+    return routes, route_lengths(routes, D, docks).tolist()
 
 
-def minmax_local_search_reference(routes, dist: np.ndarray, depot: int,
+def minmax_local_search_reference(routes, dist: np.ndarray, depot,
                                   params: LocalSearchParams = LocalSearchParams(), *,
                                   nearest: np.ndarray | None = None):
     """The NumPy reference of :func:`minmax_local_search` (same moves; slower).
 
-    ``nearest``: the candidate lists, ``nearest_points(dist, depot, params.neighbours)``
-    (computed here when not given; pass it to share it between seeds).
-    Returns ``(routes, lengths)``: new lists and their closed-tour lengths.
+    ``depot``: the shared depot, or one dock per route. ``nearest``: the candidate lists,
+    ``nearest_points(dist, depot, params.neighbours)`` (computed here when not given; pass it
+    to share it between seeds). Returns ``(routes, lengths)``: new lists and their closed-tour
+    lengths.
     """
+    docks = route_docks(depot, len(routes))
     if nearest is None:
-        nearest = nearest_points(dist, depot, params.neighbours)
-    routes = two_opt_routes([list(r) for r in routes], dist, depot)
-    lengths = np.array([route_length(r, dist, depot) for r in routes])
-    pos = _Positions(routes, dist.shape[0], depot)
+        nearest = nearest_points(dist, docks, params.neighbours)
+    routes = two_opt_routes([list(r) for r in routes], dist, docks)
+    lengths = route_lengths(routes, dist, docks)
+    pos = _Positions(routes, dist.shape[0], docks)
     for _ in range(params.max_moves):
         r = int(lengths.argmax())
         if not routes[r]:
             break
-        around = _around(_tour(routes[r], depot), pos, nearest, dist)
+        around = _around(_tour(routes[r], docks[r]), pos, nearest, dist)
         moves = []
         if params.relocate:
-            moves.append(("relocate", _best_relocate(routes, lengths, r, dist, around, depot)))
+            moves.append(("relocate", _best_relocate(routes, lengths, r, dist, around, docks)))
         if params.exchange:
             moves.append(("exchange", _best_exchange(lengths, r, dist, around)))
         moves = [(m[0], kind, m) for kind, m in moves if m is not None]
@@ -220,10 +251,10 @@ def minmax_local_search_reference(routes, dist: np.ndarray, depot: int,
             routes[r][p], routes[s][q] = routes[s][q], routes[r][p]
             new_edges = {r: [p, p + 1], s: [q, q + 1]}
         # both routes were 2-opt optimal: only a move removing a new edge can improve them
-        redo = [t for t in (r, s) if improves_at(routes[t], new_edges[t], dist, depot)]
-        for t, route in zip(redo, two_opt_routes([routes[t] for t in redo], dist, depot)):
+        redo = [t for t in (r, s) if improves_at(routes[t], new_edges[t], dist, docks[t])]
+        for t, route in zip(redo, two_opt_routes([routes[t] for t in redo], dist, docks[redo])):
             routes[t] = route
         for t in (r, s):
-            lengths[t] = route_length(routes[t], dist, depot)
+            lengths[t] = route_length(routes[t], dist, docks[t])
             pos.update(t, routes[t])
     return routes, lengths.tolist()

@@ -10,8 +10,8 @@ import numpy as np
 class RouteSet:
     """One pipeline's best seed, and every seed's longest route.
 
-    ``routes[r]``: the point indices robot ``r`` visits, in order, depot excluded (each closed
-    route is depot, ``routes[r]``, depot; an empty list is a robot that stays at the depot).
+    ``routes[r]``: the point indices robot ``r`` visits, in order, dock excluded (each closed
+    route is dock, ``routes[r]``, dock; an empty list is a robot that stays at its dock).
     """
 
     routes: tuple[tuple[int, ...], ...]
@@ -38,7 +38,8 @@ class MinMaxResult:
     gave ``improved.routes``. ``lower_bound``: the larger of twice the farthest point from the
     depot and a Lagrangian (Held-Karp style) bound (``gridplan.kernels.tsp.minmax_lower_bound``);
     ``lower_bound_kind`` says which (``"farthest"`` or ``"held_karp"``). ``idle_robots``:
-    robots with an empty route.
+    robots with an empty route. ``docks[r]``: the point robot ``r`` starts and ends at
+    (``depot``, the first of them, for every robot when they share one start).
     """
 
     paper: RouteSet
@@ -50,6 +51,11 @@ class MinMaxResult:
     lower_bound_kind: str = "farthest"
     constructor: str = "som"
     route_first_longest: float | None = None
+    docks: tuple[int, ...] | None = None
+
+    def __post_init__(self):
+        if self.docks is None:
+            object.__setattr__(self, "docks", (self.depot,) * len(self.improved.routes))
 
     @property
     def routes(self) -> tuple[tuple[int, ...], ...]:
@@ -76,5 +82,5 @@ class MinMaxResult:
         return sum(1 for r in self.routes if not r)
 
     def closed_routes(self) -> list[list[int]]:
-        """Each route with the depot at both ends: ``[depot, ..., depot]``."""
-        return [[self.depot, *r, self.depot] for r in self.routes]
+        """Each route with its dock at both ends: ``[dock, ..., dock]``."""
+        return [[d, *r, d] for d, r in zip(self.docks, self.routes)]

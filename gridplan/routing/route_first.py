@@ -7,6 +7,8 @@
   (:func:`~gridplan.routing.local_search.minmax_local_search`) until the longest route and the
   total stop shrinking.
 - :func:`finish`: polish, tidy, and again while the longest route shrinks.
+- Several docks: :func:`polish`, :func:`finish` and :func:`tidy` take one dock per route as
+  ``depot`` (a sequence); the constructor itself needs one shared depot.
 - :func:`tidy`: once the longest route cannot shrink, move guards between routes while that
   shortens the total and no route gets longer than the longest was (lexicographic: longest,
   then total), each changed route re-optimised.
@@ -25,7 +27,7 @@ from __future__ import annotations
 import numpy as np
 
 from gridplan.kernels import tsp
-from gridplan.routing.local_search import minmax_local_search, route_length
+from gridplan.routing.local_search import minmax_local_search, route_docks, route_lengths
 from gridplan.routing.params import LocalSearchParams, RouteFirstParams
 
 
@@ -40,19 +42,21 @@ def route_first_routes(dist: np.ndarray, depot: int, m: int,
 
 
 def _score(routes, dist, depot):
-    lengths = [route_length(r, dist, depot) for r in routes]
+    lengths = route_lengths(routes, dist, depot).tolist()
     return max(lengths), sum(lengths)
 
 
-def polish(routes, dist: np.ndarray, depot: int, ls: LocalSearchParams, nearest, *,
+def polish(routes, dist: np.ndarray, depot, ls: LocalSearchParams, nearest, *,
            rounds: int = 6, tol: float = 1e-9) -> list[list[int]]:
-    """Or-opt + 2-opt each route, MinMax moves, again while (longest, total) improves."""
+    """Or-opt + 2-opt each route, MinMax moves, again while (longest, total) improves.
+    ``depot``: the shared depot or one dock per route."""
     routes = [list(r) for r in routes]
-    best = _score(routes, dist, depot)
+    docks = route_docks(depot, len(routes))
+    best = _score(routes, dist, docks)
     for _ in range(rounds):
-        cand = [tsp.improve_route(r, dist, depot) for r in routes]
-        cand, _ = minmax_local_search(cand, dist, depot, ls, nearest=nearest)
-        score = _score(cand, dist, depot)
+        cand = [tsp.improve_route(r, dist, int(d)) for r, d in zip(routes, docks)]
+        cand, _ = minmax_local_search(cand, dist, docks, ls, nearest=nearest)
+        score = _score(cand, dist, docks)
         if score[0] < best[0] - tol or (score[0] <= best[0] + tol and score[1] < best[1] - tol):
             routes, best = cand, score
         else:
@@ -60,7 +64,7 @@ def polish(routes, dist: np.ndarray, depot: int, ls: LocalSearchParams, nearest,
     return routes
 
 
-def finish(routes, dist: np.ndarray, depot: int, ls: LocalSearchParams, nearest, near_tidy, *,
+def finish(routes, dist: np.ndarray, depot, ls: LocalSearchParams, nearest, near_tidy, *,
            with_tidy: bool = True, rounds: int = 4, tol: float = 1e-9) -> list[list[int]]:
     """:func:`polish`, then :func:`tidy` and :func:`polish` again while that shortens the
     longest route (a tidy-up frees room next to the longest route for the MinMax moves)."""
@@ -78,21 +82,23 @@ def finish(routes, dist: np.ndarray, depot: int, ls: LocalSearchParams, nearest,
     return routes
 
 
-def tidy(routes, dist: np.ndarray, depot: int, nearest, *, max_moves: int = 100_000,
+def tidy(routes, dist: np.ndarray, depot, nearest, *, max_moves: int = 100_000,
          tol: float = 1e-9) -> list[list[int]]:
     """Relocate guards between routes while the total shrinks and no route exceeds the
-    longest (the longest may only shrink). Best move first; ties by guard index."""
+    longest (the longest may only shrink). Best move first; ties by guard index.
+    ``depot``: the shared depot or one dock per route."""
     routes = [list(r) for r in routes]
     N = dist.shape[0]
-    lengths = np.array([route_length(r, dist, depot) for r in routes])
+    docks = route_docks(depot, len(routes))
+    lengths = route_lengths(routes, dist, docks)
     cap = float(lengths.max(initial=0.0)) + tol
     for _ in range(max_moves):
         route_of = np.full(N, -1, np.int64)
-        prev = np.full(N, depot, np.int64)
-        nxt = np.full(N, depot, np.int64)
+        prev = np.full(N, -1, np.int64)
+        nxt = np.full(N, -1, np.int64)
         for s, r in enumerate(routes):
             if r:
-                t = np.asarray([depot, *r, depot], np.int64)
+                t = np.asarray([docks[s], *r, docks[s]], np.int64)
                 route_of[t[1:-1]] = s
                 prev[t[1:-1]], nxt[t[1:-1]] = t[:-2], t[2:]
         g = np.flatnonzero(route_of >= 0)
@@ -113,14 +119,14 @@ def tidy(routes, dist: np.ndarray, depot: int, nearest, *, max_moves: int = 100_
                 best_gain = float(gain.flat[k])
                 p, q = divmod(k, gain.shape[1])
                 best = (int(g[p]), int(u[p, q]), int(v[p, q]), int(wr[p, q]))
-        # empty routes: a guard alone costs 2 d(depot, g)
-        empty = [s for s, r in enumerate(routes) if not r]
-        if empty:
-            cost = 2 * dist[depot, g]
+        # empty routes: a guard alone costs 2 d(dock, g)
+        for e in (s for s, r in enumerate(routes) if not r):
+            dock = int(docks[e])
+            cost = 2 * dist[dock, g]
             gain = np.where(cost <= cap, saving - cost, -np.inf)
             k = int(gain.argmax())
             if gain[k] > best_gain:
-                best = (int(g[k]), depot, depot, empty[0])
+                best_gain, best = float(gain[k]), (int(g[k]), dock, dock, e)
         if best is None:
             break
         gi, u, v, t = best
@@ -128,13 +134,13 @@ def tidy(routes, dist: np.ndarray, depot: int, nearest, *, max_moves: int = 100_
         routes[s].remove(gi)
         if not routes[t]:
             routes[t] = [gi]
-        elif u == depot:                                      # before the first guard
+        elif u == docks[t]:                                   # before the first guard
             routes[t].insert(0, gi)
-        elif v == depot:                                      # after the last guard
+        elif v == docks[t]:                                   # after the last guard
             routes[t].append(gi)
         else:
             routes[t].insert(routes[t].index(v), gi)
         for x in (s, t):
-            routes[x] = tsp.improve_route(routes[x], dist, depot)
-            lengths[x] = route_length(routes[x], dist, depot)
+            routes[x] = tsp.improve_route(routes[x], dist, int(docks[x]))
+            lengths[x] = route_lengths([routes[x]], dist, int(docks[x]))[0]
     return routes

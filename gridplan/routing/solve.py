@@ -9,7 +9,7 @@ import numpy as np
 
 from gridplan.kernels.two_opt import two_opt_routes
 from gridplan.routing import _validate
-from gridplan.routing.local_search import minmax_local_search, nearest_points, route_length
+from gridplan.routing.local_search import minmax_local_search, nearest_points, route_lengths
 from gridplan.routing.params import RoutingParams
 from gridplan.routing.result import MinMaxResult, RouteSet
 from gridplan.routing.route_first import finish as finish_routes, route_first_routes
@@ -19,21 +19,17 @@ from gridplan.kernels.tsp import minmax_lower_bound
 log = logging.getLogger(__name__)
 
 
-def _best(routes_per_seed, dist, depot, seeds) -> RouteSet:
-    lengths = np.array([[route_length(r, dist, depot) for r in routes] for routes in routes_per_seed])
+def _best(routes_per_seed, dist, docks, seeds) -> RouteSet:
+    lengths = np.array([route_lengths(routes, dist, docks) for routes in routes_per_seed])
     longest = lengths.max(axis=1)
     b = int(longest.argmin())
     return RouteSet(tuple(tuple(int(g) for g in r) for r in routes_per_seed[b]), lengths[b],
                     longest, seeds[b], lengths.sum(axis=1))
 
 
-def _lengths(routes, dist, depot) -> np.ndarray:
-    return np.array([route_length(r, dist, depot) for r in routes])
-
-
-def _key(routes, dist, depot, tol=1e-9):
-    """Lexicographic order of route sets: longest (to ``tol``), then total."""
-    lengths = _lengths(routes, dist, depot)
+def _key(routes, dist, docks):
+    """Lexicographic order of route sets: longest, then total."""
+    lengths = route_lengths(routes, dist, docks)
     return float(lengths.max(initial=0.0)), float(lengths.sum())
 
 
@@ -41,12 +37,28 @@ def _better(a, b, tol=1e-9) -> bool:
     return a[0] < b[0] - tol or (a[0] <= b[0] + tol and a[1] < b[1] - tol)
 
 
-def lower_bound(dist: np.ndarray, depot: int, m: int, *, upper: float | None = None,
+def contract_docks(dist: np.ndarray, docks) -> tuple[np.ndarray, int]:
+    """``(matrix, 0)``: the docks merged into one depot (point 0, its distance to a guard the
+    nearest dock's), the guards after it in index order. Every route from a dock is at least
+    as long in the contracted matrix, so a bound there is a bound for the docks."""
+    docks = np.unique(np.asarray(docks, np.int64))
+    guards = np.setdiff1d(np.arange(dist.shape[0]), docks)
+    out = np.zeros((len(guards) + 1, len(guards) + 1))
+    out[1:, 1:] = dist[np.ix_(guards, guards)]
+    out[0, 1:] = dist[np.ix_(docks, guards)].min(axis=0)
+    out[1:, 0] = dist[np.ix_(guards, docks)].min(axis=1)
+    return out, 0
+
+
+def lower_bound(dist: np.ndarray, depot, m: int, *, upper: float | None = None,
                 iters: int | None = None) -> tuple[float, str]:
     """``(bound, kind)``: the larger of twice the farthest point (``"farthest"``) and the
     Lagrangian forest bound (``"held_karp"``; :func:`gridplan.kernels.tsp.minmax_lower_bound`,
     valid on any matrix). ``iters`` defaults to ``clip(3e8 / n**2, 60, 300)`` subgradient steps
-    (the dense spanning tree costs ``n**2`` each)."""
+    (the dense spanning tree costs ``n**2`` each). ``depot``: one point, or one dock per robot
+    (bounded on :func:`contract_docks`: each guard's distance from its nearest dock)."""
+    if np.ndim(depot):
+        dist, depot = contract_docks(dist, depot)
     n = dist.shape[0]
     far = float(2 * np.delete(dist[depot], depot).max(initial=0.0))
     if n <= 2:
@@ -57,27 +69,33 @@ def lower_bound(dist: np.ndarray, depot: int, m: int, *, upper: float | None = N
     return (hk, "held_karp") if hk > far else (far, "farthest")
 
 
-def _two_opt_on_cores(routes, dist, depot) -> list[list[int]]:
+def _two_opt_on_cores(routes, dist, docks) -> list[list[int]]:
     """:func:`two_opt_routes` on one slice of ``routes`` per CPU core, from threads: the same
     tours (a tour's result depends on it alone); NumPy's large steps release the GIL
-    (measured on 2 cores: 1.3x on 64 x 4 routes of 75 guards, 1.7x on 4 x 8 routes of 240)."""
+    (measured on 2 cores: 1.3x on 64 x 4 routes of 75 guards, 1.7x on 4 x 8 routes of 240).
+    ``docks``: one point for every route, or one per route."""
+    docks = np.broadcast_to(np.asarray(docks, np.int64), (len(routes),))
     workers = min(cpu_workers(), len(routes))
     if workers <= 1:
-        return two_opt_routes(routes, dist, depot)
+        return two_opt_routes(routes, dist, docks)
     size = -(-len(routes) // workers)
-    slices = [routes[i:i + size] for i in range(0, len(routes), size)]
+    slices = [slice(i, i + size) for i in range(0, len(routes), size)]
     with ThreadPoolExecutor(workers) as pool:
-        return [r for part in pool.map(lambda sl: two_opt_routes(sl, dist, depot), slices) for r in part]
+        return [r for part in pool.map(lambda sl: two_opt_routes(routes[sl], dist, docks[sl]), slices)
+                for r in part]
 
 
-def solve_minmax(points, *, depot: int = 0, m: int, seeds=1, distances=None,
+def solve_minmax(points, *, depot=0, m: int, seeds=1, distances=None,
                  params: RoutingParams | None = None) -> MinMaxResult:
     """Closed routes for ``m`` robots from ``points[depot]`` visiting every other point once,
     minimising the longest route; best of ``seeds`` SOM runs (one batched JAX call).
 
     ``points``: (n, 2) coordinates. ``distances``: optional (n, n) path lengths (e.g. geodesic
-    on a map) used instead of Euclidean ones; the SOM then keeps its neurons on shortest paths.
-    ``seeds``: a count (seeds 0..seeds-1) or a sequence of ints.
+    on a map, or mission costs, :func:`gridplan.routing.mission_costs`) used instead of
+    Euclidean ones; the SOM then keeps its neurons on shortest paths. ``seeds``: a count
+    (seeds 0..seeds-1) or a sequence of ints. ``depot``: one point every robot starts from, or
+    a sequence of ``m`` docks, robot ``r``'s route closed at ``depot[r]`` (the docks are no
+    guards; the same dock may serve several robots).
 
     >>> import numpy as np
     >>> pts = np.array([[0., 0.], [2, 0], [2, 1], [-2, 0], [-2, -1]])
@@ -88,63 +106,87 @@ def solve_minmax(points, *, depot: int = 0, m: int, seeds=1, distances=None,
     params = params or RoutingParams()
     xy = _validate.check_points(points)
     n = len(xy)
-    depot = _validate.check_int("depot", depot, low=0, high=n - 1)
     m = _validate.check_int("m", m, low=1)
+    docks = _validate.check_docks(depot, n, m)
+    depot = int(docks[0]) if (docks == docks[0]).all() else docks     # one shared depot: as before
     seeds = _validate.check_seeds(seeds)
     if distances is None:
         dist = np.linalg.norm(xy[:, None, :] - xy[None, :, :], axis=-1)
     else:
-        dist = _validate.check_distances(distances, n, depot)
-    guards = [i for i in range(n) if i != depot]
-    far = float(2 * dist[depot, guards].max(initial=0.0))
+        dist = _validate.check_distances(distances, n, docks)
+    guards = [i for i in range(n) if i not in set(docks.tolist())]
 
-    if len(guards) <= m:    # one guard per robot meets the lower bound: optimal
-        note = f"{len(guards)} guards for {m} robots: {m - len(guards)} robots stay at the depot"
-        routes = [[g] for g in guards] + [[] for _ in range(m - len(guards))]
-        best = _best([routes] * len(seeds), dist, depot, seeds)
-        return MinMaxResult(best, best, depot, seeds, far, note if m > len(guards) else "")
+    if len(guards) <= m:    # one guard per robot (optimal at one depot)
+        routes = _few_guards(guards, dist, docks)
+        note = f"{len(guards)} guards for {m} robots: {m - len(guards)} robots stay at {_home(depot)}"
+        best = _best([routes] * len(seeds), dist, docks, seeds)
+        bound = lower_bound(dist, depot, m, iters=0)[0] if guards else 0.0
+        return MinMaxResult(best, best, int(docks[0]), seeds, bound, note if m > len(guards) else "",
+                            docks=tuple(docks.tolist()))
 
     som = som_routes(xy, distances if distances is None else dist, depot=depot, m=m,
                      seeds=seeds, params=params.som)
-    flat = _two_opt_on_cores([r for routes in som for r in routes], dist, depot)
+    flat = _two_opt_on_cores([r for routes in som for r in routes], dist, np.tile(docks, len(seeds)))
     paper = [flat[k * m:(k + 1) * m] for k in range(len(seeds))]
-    nearest = nearest_points(dist, depot, params.local_search.neighbours)
-    improved = [minmax_local_search(routes, dist, depot, params.local_search, nearest=nearest)[0]
+    nearest = nearest_points(dist, docks, params.local_search.neighbours)
+    improved = [minmax_local_search(routes, dist, docks, params.local_search, nearest=nearest)[0]
                 for routes in paper]
-    paper_set, improved_set = _best(paper, dist, depot, seeds), _best(improved, dist, depot, seeds)
+    paper_set, improved_set = _best(paper, dist, docks, seeds), _best(improved, dist, docks, seeds)
     rf = params.route_first
     final, constructor, best_key, rf_longest = improved_set.routes, "som", None, None
-    if rf.enabled or rf.polish_seeds:
+    # the constructor splits one tour at one depot: with several docks the SOM's routes are polished
+    build = rf.enabled and np.ndim(depot) == 0
+    if build or rf.polish_seeds:
         ls = params.local_search
         k = ls.neighbours
-        near_t = nearest[:, :16] if k is not None and k >= 16 else nearest_points(dist, depot, 16)
+        near_t = nearest[:, :16] if k is not None and k >= 16 else nearest_points(dist, docks, 16)
 
         def finish(routes):
-            return finish_routes(routes, dist, depot, ls, nearest, near_t, with_tidy=rf.tidy)
+            return finish_routes(routes, dist, docks, ls, nearest, near_t, with_tidy=rf.tidy)
 
-        keys = [_key(r, dist, depot) for r in improved]
+        keys = [_key(r, dist, docks) for r in improved]
         order = sorted(range(len(seeds)), key=lambda k: (keys[k][0], k))   # as _best: first min
         candidates = [(finish(improved[k]), "som") for k in order[:rf.polish_seeds]]
-        if rf.enabled:
+        if build:
             built = finish(route_first_routes(dist, depot, m, rf))
-            rf_longest = float(_lengths(built, dist, depot).max())
+            rf_longest = float(route_lengths(built, dist, docks).max())
             candidates.append((built, "route_first"))
-        best_key = _key(final, dist, depot)
+        best_key = _key(final, dist, docks)
         for routes, label in candidates:
             if sorted(g for r in routes for g in r) != guards:     # defensive: never lose a guard
                 log.warning("solve_minmax: %s routes do not visit every guard once: dropped", label)
                 continue
-            key = _key(routes, dist, depot)
+            key = _key(routes, dist, docks)
             if _better(key, best_key):
                 final, constructor, best_key = tuple(tuple(int(g) for g in r) for r in routes), label, key
-        lengths = _lengths(final, dist, depot)
-        improved_set = RouteSet(tuple(tuple(int(g) for g in r) for r in final), lengths,
-                                improved_set.per_seed_longest, improved_set.best_seed,
-                                improved_set.per_seed_total)
+        improved_set = RouteSet(tuple(tuple(int(g) for g in r) for r in final),
+                                route_lengths(final, dist, docks), improved_set.per_seed_longest,
+                                improved_set.best_seed, improved_set.per_seed_total)
     bound, kind = lower_bound(dist, depot, m, upper=improved_set.longest)
-    result = MinMaxResult(paper_set, improved_set, depot, seeds, bound, "", kind, constructor, rf_longest)
+    result = MinMaxResult(paper_set, improved_set, int(docks[0]), seeds, bound, "", kind, constructor, rf_longest,
+                          docks=tuple(docks.tolist()))
     if result.idle_robots:
-        result = dataclasses.replace(result, note=f"{result.idle_robots} of {m} robots stay at the depot")
+        result = dataclasses.replace(result, note=f"{result.idle_robots} of {m} robots stay at {_home(depot)}")
     log.info("solve_minmax: n=%d m=%d seeds=%d paper %.4g improved %.4g (%s; lower bound %.4g, %s)",
              n, m, len(seeds), result.paper.longest, result.longest, constructor, bound, kind)
     return result
+
+
+def _home(depot) -> str:
+    return "their docks" if np.ndim(depot) else "the depot"
+
+
+def _few_guards(guards, dist, docks) -> list[list[int]]:
+    """At most one guard per robot: each guard, farthest first, to the free robot whose dock is
+    nearest (at one depot: guard ``i`` to robot ``i``, the optimum)."""
+    routes = [[] for _ in docks]
+    if (docks == docks[0]).all():
+        for r, g in enumerate(guards):
+            routes[r] = [g]
+        return routes
+    free = list(range(len(docks)))
+    for g in sorted(guards, key=lambda g: -dist[docks, g].min()):
+        r = min(free, key=lambda r: (dist[docks[r], g] + dist[g, docks[r]], r))
+        routes[r] = [g]
+        free.remove(r)
+    return routes

@@ -74,15 +74,16 @@ def som_batch_parallel(keys, prob, *, m: int, params: SOMParams, mode: str,
     return jax.tree.map(lambda *z: jnp.concatenate(z)[:S], *outs)
 
 
-def som_routes(xy, dist, *, depot: int, m: int, seeds, params: SOMParams = SOMParams(),
+def som_routes(xy, dist, *, depot, m: int, seeds, params: SOMParams = SOMParams(),
                mode: str | None = None, pad: bool = True) -> list[list[list[int]]]:
-    """SOM routes for each seed: ``[seed][robot] -> point indices`` (depot excluded).
+    """SOM routes for each seed: ``[seed][robot] -> point indices`` (docks excluded).
 
     ``dist=None`` runs the Euclidean SOM on ``xy``; with a matrix, ``mode`` defaults to
-    ``"graph"`` (neurons on shortest paths). ``pad``: pad to :func:`bucket_size` guards.
+    ``"graph"`` (neurons on shortest paths). ``depot``: one point, or one dock per robot
+    (ring ``r`` closed at ``depot[r]``). ``pad``: pad to :func:`bucket_size` guards.
     """
     mode = mode or ("euclidean" if dist is None else "graph")
-    n = len(xy) - 1
+    n = len(xy) - len(set(np.atleast_1d(depot).tolist()))
     prob = make_problem(xy, dist, depot=depot, stop_distance=params.stop_distance,
                         stop_fraction=params.stop_fraction, pad_to=bucket_size(n) if pad else None)
     keys = jax.vmap(jax.random.key)(jnp.asarray(seeds, jnp.uint32))
