@@ -58,7 +58,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("map", nargs="?", help="ROS map YAML, image or Moving AI grid (default: the project's map A)")
     p.add_argument("--range", dest="range_m", type=_number, help="sensing range in metres (default 3)")
     p.add_argument("--robots", type=_integer, help="number of robots (default 3)")
-    p.add_argument("--start", dest="start_xy", type=_number_pair, help="start point X,Y in metres (world frame)")
+    p.add_argument("--start", dest="start_xy", type=_number_pair, action="append",
+                   help="start point X,Y in metres (world frame); once for all robots, or once per robot "
+                        "(each robot's own dock)")
+    p.add_argument("--speed", dest="speed_mps", type=_number,
+                   help="robot speed in m/s: minimise the longest mission time instead of the longest route")
+    p.add_argument("--dwell", dest="dwell_s", type=_number,
+                   help="seconds spent at each sensing location (default 0; needs --speed)")
     p.add_argument("--resolution", dest="resolution_m", type=_number, help="metres per pixel of a bare image or grid (default 0.05)")
     p.add_argument("--method", help="placement method: bp or rds (default bp)")
     p.add_argument("--coverage", type=_number,
@@ -107,7 +113,7 @@ def _cleanup_flags(p) -> None:
                         "(default 0.15; 0 = off)")
     p.add_argument("--speck", dest="speck_m2", type=_number,
                    help="scan clean-up: blocked islands smaller than this many square metres stop blocking "
-                        "sight (default 0.05; 0 = off)")
+                        "sight (default 0.02; 0 = off)")
 
 
 def _map_overrides(args) -> dict:
@@ -132,8 +138,8 @@ def _plan_params(args):
 
     base = PlanParams.from_yaml(args.config) if args.config else PlanParams()
     overrides = {k: getattr(args, k) for k in ("range_m", "robots", "start_xy", "method", "coverage",
-                                               "robot_radius_m", "placements", "routings", "seed", "cell_m",
-                                               "memory_budget_gib")
+                                               "speed_mps", "dwell_s", "robot_radius_m", "placements",
+                                               "routings", "seed", "cell_m", "memory_budget_gib")
                  if getattr(args, k) is not None}
     data = base.to_dict() | overrides
     data["map"] = data["map"] | _map_overrides(args)
@@ -154,16 +160,19 @@ def _summary(plan) -> str:
         f"free cells seen (exact, on the uncleaned map)",
         *([_cleanup_line(plan.map_summary["cleanup"])] if plan.map_summary.get("cleanup", {}).get("clean_m")
           or plan.map_summary.get("cleanup", {}).get("speck_m2") else []),
-        f"longest    {plan.longest_m:.2f} m   (paper SOM+2-opt {plan.longest_paper_m:.2f} m)",
-        f"total      {plan.total_m:.2f} m",
-        f"lower bnd  {plan.lower_bound_m:.2f} m   gap {plan.gap:.1%}",
+        *_objective_lines(plan),
     ]
-    for k, r in enumerate(plan.robots):
-        lines.append(f"robot {k + 1:<4} {r.length_m:8.2f} m  {len(r.guards)} guards")
-    longest = np.array([run.longest_m for run in plan.runs])
+    several = len(set(plan.docks_xy)) > 1
+    for k, (r, dock) in enumerate(zip(plan.robots, plan.docks_xy)):
+        minutes = "" if r.time_s is None else f"  {r.time_s / 60:7.2f} min"
+        at = f"  from ({dock[0]:.2f}, {dock[1]:.2f})" if several else ""
+        lines.append(f"robot {k + 1:<4} {r.length_m:8.2f} m  {len(r.guards):4d} stops{minutes}{at}")
+    timed = plan.objective.get("kind") == "time"
+    longest = np.array([run.longest_s if timed else run.longest_m for run in plan.runs])
+    unit = "s" if timed else "m"
     if len(longest) > 1:
-        lines.append(f"runs       {len(longest)}: longest avg {longest.mean():.2f} m, dev {longest.std():.2f} m, "
-                     f"best {longest.min():.2f} m")
+        lines.append(f"runs       {len(longest)}: longest avg {longest.mean():.2f} {unit}, dev {longest.std():.2f} "
+                     f"{unit}, best {longest.min():.2f} {unit}")
     stages = {k: v for k, v in plan.timings_s.items() if k != "compile_s"}
     compile_note = (f" (of which JAX compilation {plan.timings_s['compile_s']:.2f} s)"
                     if "compile_s" in plan.timings_s else "")
@@ -171,6 +180,19 @@ def _summary(plan) -> str:
     if plan.note:
         lines.append(f"note       {plan.note}")
     return "\n".join(lines)
+
+
+def _objective_lines(plan) -> list[str]:
+    """The objective, its bound and gap, in the objective's unit."""
+    if plan.objective.get("kind") != "time":
+        return [f"longest    {plan.longest_m:.2f} m   (paper SOM+2-opt {plan.longest_paper_m:.2f} m)",
+                f"total      {plan.total_m:.2f} m",
+                f"lower bnd  {plan.lower_bound_m:.2f} m   gap {plan.gap:.1%}"]
+    o = plan.objective
+    return [f"objective  longest mission time at {o['speed_mps']:g} m/s, {o['dwell_s']:g} s per stop",
+            f"longest    {plan.longest_s / 60:.2f} min   (paper SOM+2-opt {o['longest_paper_s'] / 60:.2f} min)",
+            f"total      {plan.total_m:.2f} m, {sum(r.time_s for r in plan.robots) / 60:.2f} robot-min",
+            f"lower bnd  {o['lower_bound_s'] / 60:.2f} min   gap {plan.gap:.1%}"]
 
 
 def _coverage_line(plan) -> str:

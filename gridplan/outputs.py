@@ -8,14 +8,20 @@ plan.json schema ``gridplan.plan/1`` (lengths in metres, coordinates in the map'
 reachable_cells, unreachable_free_cells, unobservable_cells, cspace_cells, planning{...},
 cleanup{clean_m, speck_m2, clean_px, speck_cells, dropped_free_cells, specks,
 speck_cells_transparent, dropped_target_cells}}, start{x, y},
-guards[{index, x, y, row, col}], robots[{robot, guards, length_m, path[[x, y], ...]}],
-longest_m, total_m, lower_bound_m, lower_bound_kind ("farthest": twice the farthest guard;
-"held_karp": the Lagrangian forest bound of ``gridplan.kernels.tsp``), gap (against
-lower_bound_m), longest_paper_m, certificate{fraction, target,
+guards[{index, x, y, row, col}], robots[{robot, guards, stops, length_m, time_s, dock{x, y},
+path[[x, y], ...]}], objective{kind (length | time), unit (m | s), and for time: speed_mps,
+dwell_s, longest_s, total_s, lower_bound_s, longest_paper_s}, longest_m, total_m,
+lower_bound_m, lower_bound_kind ("farthest": twice the farthest guard;
+"held_karp": the Lagrangian forest bound of ``gridplan.kernels.tsp``), gap (against the
+objective's lower bound), longest_paper_m, certificate{fraction, target,
 observable_cells, unobservable_cells, reachable_cells (the targets), raw_fraction,
 raw_reachable_cells, raw_unseen_cells, method, resolution_m, range_px}, seeds{seed, placement_seed,
 routing_seed, routes_from (som | route_first), placement_seeds, routing_seeds}, params, timings_s,
-runs[{placement_seed, routing_seed, guards, longest_paper_m, longest_m}], note``.
+runs[{placement_seed, routing_seed, guards, longest_paper_m, longest_m, longest_paper_s,
+longest_s}], note``. Under a time objective (``objective.kind == "time"``) ``time_s`` is each
+robot's driving time plus its dwell, the bound, the gap and the runs' ``*_s`` are in seconds,
+and ``lower_bound_m``, ``longest_paper_m`` and the runs' ``*_m`` are null; otherwise
+``time_s`` is null. ``start`` is robot 1's dock; ``dock`` is each robot's own.
 
 ``certificate.fraction`` is of the targets (the cleaned map's; of the observable ones when
 ``target`` is 1); ``raw_fraction`` is what the guards see exactly of the raw map's reachable
@@ -68,6 +74,20 @@ def _round(xy) -> list:
     return [[round(float(x), 4), round(float(y), 4)] for x, y in np.asarray(xy).reshape(-1, 2)]
 
 
+def _rounded(value, digits: int = 4):
+    return None if value is None else round(float(value), digits)
+
+
+def _objective(plan) -> dict:
+    objective = dict(plan.objective)
+    if objective.get("kind") == "time":
+        objective["longest_s"] = _rounded(plan.longest_s)
+        objective["total_s"] = _rounded(sum(r.time_s for r in plan.robots))
+        for key in ("lower_bound_s", "longest_paper_s"):
+            objective[key] = _rounded(objective.get(key))
+    return objective
+
+
 def plan_to_dict(plan) -> dict:
     """plan.json of a ``gridplan.result.Plan`` as plain data (``Plan.from_dict`` reads it back)."""
     return {
@@ -80,16 +100,19 @@ def plan_to_dict(plan) -> dict:
             for i, ((x, y), (r, c)) in enumerate(zip(plan.guards_xy, plan.guards_rc))
         ],
         "robots": [
-            {"robot": k + 1, "guards": list(route.guards), "length_m": round(route.length_m, 4),
+            {"robot": k + 1, "guards": list(route.guards), "stops": len(route.guards),
+             "length_m": round(route.length_m, 4), "time_s": _rounded(route.time_s),
+             "dock": {"x": round(float(dock[0]), 4), "y": round(float(dock[1]), 4)},
              "path": _round(route.path_xy)}
-            for k, route in enumerate(plan.robots)
+            for k, (route, dock) in enumerate(zip(plan.robots, plan.docks_xy))
         ],
+        "objective": _objective(plan),
         "longest_m": round(plan.longest_m, 4),
         "total_m": round(plan.total_m, 4),
-        "lower_bound_m": round(plan.lower_bound_m, 4),
+        "lower_bound_m": _rounded(plan.lower_bound_m),
         "lower_bound_kind": plan.lower_bound_kind,
         "gap": round(plan.gap, 6),
-        "longest_paper_m": round(plan.longest_paper_m, 4),
+        "longest_paper_m": _rounded(plan.longest_paper_m),
         "certificate": plan.certificate,
         "seeds": plan.seeds,
         "params": plan.params,
@@ -108,20 +131,23 @@ def _csv(rows: list[list], header: list[str]) -> bytes:
 
 
 def routes_csv(plan) -> bytes:
-    """One row per stop: robot, order, x, y, guard (empty for the start)."""
+    """One row per stop: robot, order, x, y, guard (empty for the robot's dock)."""
     rows = []
-    for k, route in enumerate(plan.robots):
+    for k, (route, dock) in enumerate(zip(plan.robots, plan.docks_xy)):
         stops = [None, *route.guards, None]
         for order, g in enumerate(stops):
-            x, y = plan.start_xy if g is None else plan.guards_xy[g]
+            x, y = dock if g is None else plan.guards_xy[g]
             rows.append([k + 1, order, round(float(x), 4), round(float(y), 4), "" if g is None else g])
     return _csv(rows, ["robot", "order", "x", "y", "guard"])
 
 
 def runs_csv(plan) -> bytes:
-    rows = [[r.placement_seed, r.routing_seed, r.guards, round(r.longest_paper_m, 4), round(r.longest_m, 4)]
+    """One row per run; under a time objective the longest mission in seconds, not metres."""
+    timed = plan.objective.get("kind") == "time"
+    names = ("longest_paper_s", "longest_s") if timed else ("longest_paper_m", "longest_m")
+    rows = [[r.placement_seed, r.routing_seed, r.guards, *(_rounded(getattr(r, n)) for n in names)]
             for r in plan.runs]
-    return _csv(rows, ["placement_seed", "routing_seed", "guards", "longest_paper_m", "longest_m"])
+    return _csv(rows, ["placement_seed", "routing_seed", "guards", *names])
 
 
 def routes_geojson(plan) -> bytes:
@@ -129,7 +155,8 @@ def routes_geojson(plan) -> bytes:
     map's world coordinates (metres, not longitude/latitude)."""
     features = [
         {"type": "Feature", "geometry": {"type": "LineString", "coordinates": _round(route.path_xy)},
-         "properties": {"kind": "route", "robot": k + 1, "length_m": round(route.length_m, 4)}}
+         "properties": {"kind": "route", "robot": k + 1, "length_m": round(route.length_m, 4),
+                        "time_s": _rounded(route.time_s), "stops": len(route.guards)}}
         for k, route in enumerate(plan.robots)
     ]
     features += [
@@ -137,15 +164,24 @@ def routes_geojson(plan) -> bytes:
          "properties": {"kind": "guard", "index": i}}
         for i, xy in enumerate(plan.guards_xy)
     ]
-    features.append({"type": "Feature", "geometry": {"type": "Point", "coordinates": list(plan.start_xy)},
-                     "properties": {"kind": "start"}})
+    for xy, robots in _docks(plan).items():
+        features.append({"type": "Feature", "geometry": {"type": "Point", "coordinates": [float(v) for v in xy]},
+                         "properties": {"kind": "start", "robots": robots}})
     return json.dumps({"type": "FeatureCollection", "features": features}).encode()
 
 
+def _docks(plan) -> dict:
+    """Each distinct dock ``(x, y)`` with the robots (1-based) that start there."""
+    docks: dict = {}
+    for k, xy in enumerate(plan.docks_xy):
+        docks.setdefault(tuple(float(v) for v in xy), []).append(k + 1)
+    return docks
+
+
 def nav2_waypoints(plan, robot: int) -> bytes:
-    """Nav2 waypoint-follower poses (frame ``map``) for one robot: its guards, then the start."""
+    """Nav2 waypoint-follower poses (frame ``map``) for one robot: its guards, then its dock."""
     route = plan.robots[robot]
-    stops = [plan.guards_xy[g] for g in route.guards] + [plan.start_xy]
+    stops = [plan.guards_xy[g] for g in route.guards] + [plan.docks_xy[robot]]
     poses = [{"header": {"frame_id": "map"},
               "pose": {"position": {"x": round(float(x), 4), "y": round(float(y), 4), "z": 0.0},
                        "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}}}

@@ -47,9 +47,14 @@ class MapParams:
 class PlanParams:
     """What to plan: sensing range, robots, start, method, and how many seeds.
 
-    ``start_xy``: the depot in the map's world frame (metres); None picks the default depot
+    ``start_xy``: the depot in the map's world frame (metres), ``(x, y)`` for every robot or
+    one ``(x, y)`` per robot (each robot's own dock, ours); None picks the default depot
     (``gridplan.workspace``). ``placements`` x ``routings`` runs: placement seeds ``seed + i``,
     routing seeds ``seed + j`` (each placement's routings are one batched call).
+
+    ``speed_mps`` / ``dwell_s`` (ours): with a speed the objective is the longest mission time,
+    driving plus ``dwell_s`` at each sensing location (``gridplan.routing.costs``); None: the
+    longest route in metres, as published (a dwell needs a speed).
 
     ``coverage``: the fraction of the targets to see, 0 < coverage <= 1 (below 1, ours: the
     approximate but fast plan; ``gridplan.placement.place``).
@@ -62,10 +67,12 @@ class PlanParams:
 
     range_m: float = 3.0
     robots: int = 3
-    start_xy: tuple[float, float] | None = None
+    start_xy: tuple | None = None
     robot_radius_m: float = 0.0
     method: str = "bp"
     coverage: float = 1.0
+    speed_mps: float | None = None
+    dwell_s: float = 0.0
     placements: int = 1
     routings: int = 16
     seed: int = 0
@@ -87,10 +94,13 @@ class PlanParams:
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ParamError(f"seed must be a non-negative integer, got {self.seed!r}")
         if self.start_xy is not None:
-            if len(self.start_xy) != 2:
-                raise ParamError(f"start must be two numbers x, y in metres, got {self.start_xy!r}")
-            for v in self.start_xy:
-                _check_number("start", v, positive=False, allow_negative=True)
+            object.__setattr__(self, "start_xy", _check_starts(self.start_xy, self.robots))
+        if self.speed_mps is not None:
+            _check_number("speed_mps", self.speed_mps, positive=True)
+        _check_number("dwell_s", self.dwell_s, positive=False)
+        if self.dwell_s and self.speed_mps is None:
+            raise ParamError(f"dwell_s = {self.dwell_s!r} needs speed_mps (the objective is then the "
+                             "longest mission time)")
         if self.cell_m is not None:
             _check_number("cell_m", self.cell_m, positive=True)
         if self.max_cells is not None:
@@ -99,6 +109,15 @@ class PlanParams:
             _check_number("memory_budget_gib", self.memory_budget_gib, positive=True)
         check_coverage(self.coverage)
         check_method_name(self.method)  # the registry names the known methods (importing none)
+
+    @property
+    def docks_xy(self) -> tuple[tuple[float, float], ...] | None:
+        """One ``(x, y)`` per robot (the shared start repeated), or None for the default depot."""
+        if self.start_xy is None:
+            return None
+        if isinstance(self.start_xy[0], tuple):
+            return self.start_xy
+        return (self.start_xy,) * self.robots
 
     @property
     def placement_params(self):
@@ -146,6 +165,25 @@ def _check_number(name, value, *, positive, allow_negative=False):
         raise ParamError(f"{name} must be >= 0, got {value!r}")
 
 
+def _check_starts(start, robots: int):
+    """``(x, y)``, or a tuple of ``(x, y)``: one start for all robots or one per robot."""
+    def pair(xy, what):
+        if isinstance(xy, (str, bytes)) or not hasattr(xy, "__len__") or len(xy) != 2:
+            raise ParamError(f"{what} must be two numbers x, y in metres, got {xy!r}")
+        for v in xy:
+            _check_number(what, v, positive=False, allow_negative=True)
+        return tuple(float(v) if isinstance(v, float) else v for v in xy)
+
+    if isinstance(start, (list, tuple)) and start and all(isinstance(s, (list, tuple)) for s in start):
+        if len(start) == 1:
+            return pair(start[0], "start")
+        if len(start) != robots:
+            raise ParamError(f"start: {len(start)} docks for {robots} robots (give one start for all, "
+                             "or one per robot)")
+        return tuple(pair(s, f"start {k + 1}") for k, s in enumerate(start))
+    return pair(start, "start")
+
+
 def _check_count(name, value):
     if isinstance(value, bool) or not isinstance(value, int) or value < 1:
         raise ParamError(f"{name} must be an integer >= 1, got {value!r}")
@@ -165,8 +203,8 @@ def _build(cls, data, where: str):
         hint = hints[key]
         if dataclasses.is_dataclass(hint):
             values[key] = _build(hint, value or {}, f"{where}: {key}")
-        elif key == "start_xy" and value is not None:
-            values[key] = tuple(value) if isinstance(value, (list, tuple)) else value
+        elif key == "start_xy" and isinstance(value, (list, tuple)):
+            values[key] = tuple(tuple(v) if isinstance(v, (list, tuple)) else v for v in value)
         else:
             values[key] = value
     try:

@@ -27,7 +27,7 @@ from gridplan.maps import GridMap, default_map_path, load_map
 from gridplan.params import PlanParams
 from gridplan.placement import place
 from gridplan.result import SCHEMA, Plan, RobotRoute, RunRecord  # noqa: F401  (also importable from here)
-from gridplan.routing import solve_minmax
+from gridplan.routing import mission_costs, mission_time_s, solve_minmax
 from gridplan.routing.params import RoutingParams
 from gridplan.workspace import Workspace, make_workspace
 
@@ -78,6 +78,15 @@ def _map_summary(grid: GridMap, ws: Workspace, n_unobservable: int) -> dict:
     }
 
 
+def objective_summary(params: PlanParams, result) -> dict:
+    """plan.json ``objective``: what the routes minimise, with the bound and the paper's
+    figure in its unit under a time objective."""
+    if params.speed_mps is None:
+        return {"kind": "length", "unit": "m"}
+    return {"kind": "time", "unit": "s", "speed_mps": float(params.speed_mps), "dwell_s": float(params.dwell_s),
+            "lower_bound_s": float(result.lower_bound), "longest_paper_s": float(result.paper.longest)}
+
+
 def cleanup_summary(ws: Workspace) -> dict:
     """What the clean-up changed (plan.json ``map.cleanup``): its settings, the reachable free
     cells left out of the targets, the specks made transparent."""
@@ -88,8 +97,9 @@ def cleanup_summary(ws: Workspace) -> dict:
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class PlacedGuards:
-    """One placement with its guard-to-guard path lengths: point 0 is the start, point
-    ``i + 1`` is guard ``i``."""
+    """One placement with its guard-to-guard path lengths: points ``0 .. n_docks - 1`` are the
+    distinct starts (point 0 the depot), point ``n_docks + i`` is guard ``i``; robot ``r``
+    starts at point ``robot_dock[r]``."""
 
     placement: object
     geodesic: object
@@ -97,6 +107,20 @@ class PlacedGuards:
     points_xy: np.ndarray
     placement_s: float
     distances_s: float
+    n_docks: int = 1
+    robot_dock: tuple[int, ...] | None = None
+
+
+def dock_points(ws: Workspace, robots: int) -> tuple[list[tuple[int, int]], tuple[int, ...] | None]:
+    """The distinct start cells (the depot first) and each robot's index among them (None:
+    every robot starts at the depot)."""
+    if ws.docks_rc is None:
+        return [tuple(ws.depot_rc)], None
+    cells = list(dict.fromkeys(tuple(int(v) for v in rc) for rc in ws.docks_rc))
+    robot_dock = tuple(cells.index(tuple(int(v) for v in rc)) for rc in ws.docks_rc)
+    if len(robot_dock) != robots:
+        raise GridplanError(f"{len(robot_dock)} docks for {robots} robots")
+    return cells, (None if len(cells) == 1 else robot_dock)
 
 
 def prepare(map_or_path, params: PlanParams) -> tuple[GridMap, Workspace]:
@@ -133,10 +157,13 @@ def place_guards(ws: Workspace, params: PlanParams, seed: int, planning: CoarseP
                                               seed=seed, params=params.placement_params,
                                               coverage=params.coverage)
     t1 = time.perf_counter()
-    points_rc = np.vstack([np.asarray(ws.depot_rc)[None], placement.guards_rc])
+    docks_rc, robot_dock = dock_points(ws, params.robots)
+    docks_rc = np.asarray(docks_rc if robot_dock is not None else docks_rc[:1], np.int64).reshape(-1, 2)
+    points_rc = np.vstack([docks_rc, placement.guards_rc])
     if planning is not None:
-        if ok.all():
-            anchors_all = np.vstack([np.asarray(planning.coarse.depot_rc)[None], anchors])
+        dock_anchors, dock_ok = planning.anchors(docks_rc[1:])
+        if ok.all() and dock_ok.all():
+            anchors_all = np.vstack([np.asarray(planning.coarse.depot_rc)[None], dock_anchors, anchors])
             geo = coarse_distances(planning, points_rc, anchors_all)
         else:
             log.warning("%d repair guards see no planning cell in a straight line: distances at the "
@@ -144,19 +171,26 @@ def place_guards(ws: Workspace, params: PlanParams, seed: int, planning: CoarseP
     if geo is None:
         geo = distance_matrix(ws.cspace, points_rc)
     lengths_m = geo.lengths_px * ws.grid.resolution_m
+    n_docks = len(docks_rc)
     unreachable = np.flatnonzero(~np.isfinite(lengths_m[0]))
     if len(unreachable):
-        g = int(unreachable[0]) - 1
+        g = int(unreachable[0]) - n_docks
         raise GridplanError(f"guard {g} at cell {tuple(placement.guards_rc[g])} is not reachable from the start")
-    points_xy = np.vstack([np.asarray(ws.depot_xy)[None], placement.guards_xy])
-    return PlacedGuards(placement, geo, lengths_m, points_xy, t1 - t0, time.perf_counter() - t1)
+    docks_xy = np.array([ws.grid.cell_to_world(rc) for rc in docks_rc], np.float64).reshape(-1, 2)
+    points_xy = np.vstack([docks_xy, placement.guards_xy])
+    return PlacedGuards(placement, geo, lengths_m, points_xy, t1 - t0, time.perf_counter() - t1,
+                        n_docks, robot_dock)
 
 
 def route_guards(placed: PlacedGuards, robots: int, routing_seeds, params: PlanParams):
-    """MinMax routes for ``robots`` robots over the placed guards, all routing seeds batched."""
+    """MinMax routes for ``robots`` robots over the placed guards, all routing seeds batched,
+    in the objective's unit (metres, or seconds with ``params.speed_mps``)."""
     routing = RoutingParams(som=params.som, local_search=params.local_search, route_first=params.route_first)
-    return solve_minmax(placed.points_xy, depot=0, m=robots, seeds=tuple(routing_seeds),
-                        distances=placed.lengths_m, params=routing)
+    costs = mission_costs(placed.lengths_m, speed_mps=params.speed_mps, dwell_s=params.dwell_s,
+                          docks=range(placed.n_docks))
+    depot = 0 if placed.robot_dock is None else list(placed.robot_dock)
+    return solve_minmax(placed.points_xy, depot=depot, m=robots, seeds=tuple(routing_seeds),
+                        distances=costs, params=routing)
 
 
 def plan(map_or_path=None, params: PlanParams | None = None, *, progress: bool = False) -> Plan:
@@ -174,6 +208,7 @@ def plan(map_or_path=None, params: PlanParams | None = None, *, progress: bool =
     planning = planning_grid(ws, params)
     timings = {"map_s": time.perf_counter() - start, "placement_s": 0.0, "distances_s": 0.0, "routing_s": 0.0}
     routing_seeds = tuple(params.seed + j for j in range(params.routings))
+    timed = params.speed_mps is not None
 
     best = None
     runs: list[RunRecord] = []
@@ -185,9 +220,10 @@ def plan(map_or_path=None, params: PlanParams | None = None, *, progress: bool =
         timings["routing_s"] += time.perf_counter() - t0
         timings["placement_s"] += placed.placement_s
         timings["distances_s"] += placed.distances_s
-        for r_seed, paper_len, len_m in zip(routing_seeds, result.paper.per_seed_longest,
-                                            result.per_seed_longest):
-            runs.append(RunRecord(p_seed, r_seed, placed.placement.n_guards, float(paper_len), float(len_m)))
+        for r_seed, paper, longest in zip(routing_seeds, result.paper.per_seed_longest.tolist(),
+                                          result.per_seed_longest.tolist()):
+            figures = (None, None, paper, longest) if timed else (paper, longest)
+            runs.append(RunRecord(p_seed, r_seed, placed.placement.n_guards, *figures))
         if best is None or result.longest < best[2].longest - 1e-9:
             best = (p_seed, placed, result)
 
@@ -195,9 +231,13 @@ def plan(map_or_path=None, params: PlanParams | None = None, *, progress: bool =
     placement = placed.placement
     t0 = time.perf_counter()
     robots = []
-    for route in result.routes:
-        path_xy = _to_world(grid, _route_path(placed.geodesic, [0, *route, 0]))
-        robots.append(RobotRoute(tuple(int(i) - 1 for i in route), path_xy, polyline_length(path_xy)))
+    for dock, route in zip(result.docks, result.routes):
+        path_xy = _to_world(grid, _route_path(placed.geodesic, [dock, *route, dock]))
+        length_m = polyline_length(path_xy)
+        time_s = (mission_time_s(length_m, len(route), speed_mps=params.speed_mps, dwell_s=params.dwell_s)
+                  if timed else None)
+        dock_xy = None if placed.robot_dock is None else tuple(float(v) for v in placed.points_xy[dock])
+        robots.append(RobotRoute(tuple(int(i) - placed.n_docks for i in route), path_xy, length_m, time_s, dock_xy))
     timings["paths_s"] = time.perf_counter() - t0
     timings["total_s"] = time.perf_counter() - start
     timings["compile_s"] = compile_seconds() - compiled_before   # JAX compilations, inside the stages' times
@@ -230,9 +270,10 @@ def plan(map_or_path=None, params: PlanParams | None = None, *, progress: bool =
         guards_rc=placement.guards_rc,
         guards_xy=placement.guards_xy,
         robots=tuple(robots),
-        lower_bound_m=float(result.lower_bound),
+        lower_bound_m=None if timed else float(result.lower_bound),
         lower_bound_kind=result.lower_bound_kind,
-        longest_paper_m=float(result.paper.longest),
+        longest_paper_m=None if timed else float(result.paper.longest),
+        objective=objective_summary(params, result),
         certificate=certificate,
         # routing_seed: the best SOM seed; routes_from says whether its polished routes or the
         # route-first constructor's (seed-free) routes were kept

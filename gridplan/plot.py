@@ -137,7 +137,7 @@ def plot_plan(plan, ax=None):
         data = dict(plan.params)  # a plan written before the clean-up existed was planned on the raw map
         data["map"] = {"clean_m": 0.0, "speck_m2": 0.0} | dict(data.get("map") or {})
         params = PlanParams.from_dict(data, where="plan params")
-        ws = make_workspace(grid, depot_xy=plan.start_xy, robot_radius_m=params.robot_radius_m,
+        ws = make_workspace(grid, depot_xy=plan.docks_xy[0], robot_radius_m=params.robot_radius_m,
                             cleanup=map_cleanup(grid, params))
     unseen = np.zeros(grid.shape, dtype=bool)
     unseen[tuple(_raw_unseen_rc(plan, grid, ws).T)] = True
@@ -147,22 +147,32 @@ def plot_plan(plan, ax=None):
     for k, route in enumerate(plan.robots):
         colour = ROUTE_COLOURS[k % len(ROUTE_COLOURS)]
         if len(route.path_xy):
+            minutes = "" if route.time_s is None else f", {route.time_s / 60:.1f} min"
             ax.plot(route.path_xy[:, 0], route.path_xy[:, 1], color=colour, linewidth=1.6,
-                    label=f"robot {k + 1}: {route.length_m:.1f} m", zorder=4)
+                    label=f"robot {k + 1}: {route.length_m:.1f} m{minutes}", zorder=4)
         g = np.asarray(route.guards, dtype=int)
         if len(g):
             ax.plot(plan.guards_xy[g, 0], plan.guards_xy[g, 1], "o", color=colour, markersize=4,
                     markeredgecolor="black", markeredgewidth=0.4, zorder=5)
     ax.plot([], [], "o", color="white", markeredgecolor="black", label=f"{len(plan.guards_xy)} guards")
-    ax.plot(*plan.start_xy, marker="*", markersize=16, color="gold", markeredgecolor="black",
-            linestyle="none", label="start", zorder=6)
+    docks = np.array(sorted(set(plan.docks_xy), key=plan.docks_xy.index), dtype=float).reshape(-1, 2)
+    ax.plot(docks[:, 0], docks[:, 1], marker="*", markersize=16, color="gold", markeredgecolor="black",
+            linestyle="none", label="start" if len(docks) == 1 else f"{len(docks)} docks", zorder=6)
     ax.plot([], [], "s", color=REACHABLE_RGB, alpha=0.6,
             label=f"targets ({plan.coverage_fraction:.1%} seen, certified; raw map "
                   f"{plan.certificate.get('raw_fraction', plan.coverage_fraction):.1%})")
-    ax.set_title(f"{len(plan.robots)} robots, range {plan.params['range_m']:g} m, "
-                 f"longest route {plan.longest_m:.1f} m (lower bound {plan.lower_bound_m:.1f} m)")
+    ax.set_title(f"{len(plan.robots)} robots, range {plan.params['range_m']:g} m, " + _objective_title(plan))
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, framealpha=0.9)
     return ax
+
+
+def _objective_title(plan) -> str:
+    """The objective in its unit: the longest route (m) or the longest mission (min)."""
+    objective = plan.objective
+    if objective.get("kind") == "time":
+        return (f"longest mission {plan.longest_s / 60:.1f} min at {objective['speed_mps']:g} m/s, "
+                f"{objective['dwell_s']:g} s per stop (lower bound {objective['lower_bound_s'] / 60:.1f} min)")
+    return f"longest route {plan.longest_m:.1f} m (lower bound {plan.lower_bound_m:.1f} m)"
 
 
 def _raw_unseen_rc(plan, grid, ws) -> np.ndarray:

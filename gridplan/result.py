@@ -27,35 +27,49 @@ __all__ = ["SCHEMA", "Plan", "RobotRoute", "RunRecord"]
 @dataclasses.dataclass(frozen=True)
 class RobotRoute:
     """One robot's closed route: the guards it visits in order (indices into ``Plan.guards_xy``)
-    and the collision-free path through them from the start back to the start."""
+    and the collision-free path through them from its dock back to its dock.
+
+    ``time_s``: its mission time (driving at the plan's speed plus the dwell at each guard), or
+    None without a speed; ``dock_xy``: its start, or None for the plan's ``start_xy``."""
 
     guards: tuple[int, ...]
-    path_xy: np.ndarray  # (k, 2) world metres, start at both ends
+    path_xy: np.ndarray  # (k, 2) world metres, the dock at both ends
     length_m: float
+    time_s: float | None = None
+    dock_xy: tuple[float, float] | None = None
 
 
 @dataclasses.dataclass(frozen=True)
 class RunRecord:
-    """The figures of one placement seed x routing seed run."""
+    """The figures of one placement seed x routing seed run: the longest route in metres, or
+    under a time objective the longest mission in seconds (``*_s``; the metres are then None:
+    only the kept plan's paths are measured)."""
 
     placement_seed: int
     routing_seed: int
     guards: int
-    longest_paper_m: float
-    longest_m: float
+    longest_paper_m: float | None
+    longest_m: float | None
+    longest_paper_s: float | None = None
+    longest_s: float | None = None
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class Plan:
-    """A certified inspection plan (see ``docs`` for the plan.json schema)."""
+    """A certified inspection plan (see ``docs`` for the plan.json schema).
+
+    ``objective``: what the routes minimise, ``{"kind": "length", "unit": "m"}`` (the paper's:
+    the longest route) or ``{"kind": "time", "unit": "s", "speed_mps", "dwell_s", "lower_bound_s",
+    "longest_paper_s"}`` (the longest mission time); ``lower_bound_m`` and ``longest_paper_m``
+    are None under a time objective (the bound and the paper's figure are then in seconds)."""
 
     map_summary: dict
     start_xy: tuple[float, float]
     guards_rc: np.ndarray
     guards_xy: np.ndarray
     robots: tuple[RobotRoute, ...]
-    lower_bound_m: float
-    longest_paper_m: float
+    lower_bound_m: float | None
+    longest_paper_m: float | None
     certificate: dict
     seeds: dict
     params: dict
@@ -68,19 +82,42 @@ class Plan:
     # the planner's ``Workspace`` (not written to files; ``plot`` uses it rather than make it again)
     workspace: object | None = dataclasses.field(default=None, repr=False)
     lower_bound_kind: str = "farthest"      # which bound lower_bound_m is (gridplan.routing)
+    objective: dict = dataclasses.field(default_factory=lambda: {"kind": "length", "unit": "m"})
 
     @property
     def longest_m(self) -> float:
         return max(r.length_m for r in self.robots)
 
     @property
+    def longest_s(self) -> float | None:
+        """The longest mission time (seconds), or None without a speed."""
+        times = [r.time_s for r in self.robots]
+        return None if None in times else max(times)
+
+    @property
+    def longest(self) -> float:
+        """The longest route in the objective's unit (``objective["unit"]``)."""
+        return self.longest_s if self.objective["kind"] == "time" else self.longest_m
+
+    @property
+    def lower_bound(self) -> float:
+        """The MinMax lower bound in the objective's unit."""
+        return self.objective["lower_bound_s"] if self.objective["kind"] == "time" else self.lower_bound_m
+
+    @property
     def total_m(self) -> float:
         return float(sum(r.length_m for r in self.robots))
 
     @property
+    def docks_xy(self) -> tuple[tuple[float, float], ...]:
+        """Each robot's start (the shared ``start_xy`` unless it has a dock of its own)."""
+        return tuple(r.dock_xy if r.dock_xy is not None else self.start_xy for r in self.robots)
+
+    @property
     def gap(self) -> float:
-        """Longest route over the MinMax lower bound, minus one (0 = provably optimal)."""
-        return self.longest_m / self.lower_bound_m - 1.0 if self.lower_bound_m > 0 else 0.0
+        """Longest route over the MinMax lower bound, minus one (0 = provably optimal), in the
+        objective's unit."""
+        return self.longest / self.lower_bound - 1.0 if self.lower_bound > 0 else 0.0
 
     @property
     def coverage_fraction(self) -> float:
@@ -104,7 +141,9 @@ class Plan:
             guards_rc=np.array([[g["row"], g["col"]] for g in data["guards"]], dtype=np.int64).reshape(-1, 2),
             guards_xy=np.array([[g["x"], g["y"]] for g in data["guards"]], dtype=float).reshape(-1, 2),
             robots=tuple(RobotRoute(tuple(r["guards"]), np.array(r["path"], dtype=float).reshape(-1, 2),
-                                    r["length_m"]) for r in data["robots"]),
+                                    r["length_m"], r.get("time_s"),
+                                    (r["dock"]["x"], r["dock"]["y"]) if "dock" in r else None)
+                         for r in data["robots"]),
             lower_bound_m=data["lower_bound_m"],
             longest_paper_m=data["longest_paper_m"],
             certificate=data["certificate"],
@@ -114,6 +153,7 @@ class Plan:
             runs=tuple(RunRecord(**r) for r in data["runs"]),
             note=data.get("note", ""),
             lower_bound_kind=data.get("lower_bound_kind", "farthest"),
+            objective=data.get("objective", {"kind": "length", "unit": "m"}),
             version=data["version"],
         )
 

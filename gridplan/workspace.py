@@ -36,6 +36,8 @@ class Workspace:
     depot when the opening took the depot's own cell).
     sight_free: cells that do not block sight: the raw free cells, plus the clean-up's
     transparent specks. cleanup: the `CleanMap` used, or None.
+    docks_rc: each robot's own start cell when they do not share the depot (the first is
+    `depot_rc`; every one in `cspace`), else None.
     distance_to_wall_m: distance from each cell centre to the centre of the nearest blocked
     cell, in metres (0 on blocked cells; cells outside the map count as blocked). A robot
     disk on a cell of `cspace` may overlap a wall cell by up to half a cell: add
@@ -51,6 +53,7 @@ class Workspace:
     targets: np.ndarray | None = None
     sight_free: np.ndarray | None = None
     cleanup: CleanMap | None = None
+    docks_rc: tuple[tuple[int, int], ...] | None = None
 
     def __post_init__(self):
         if self.targets is None:
@@ -63,6 +66,13 @@ class Workspace:
         """World position (metres) of the centre of the depot cell."""
         x, y = self.grid.cell_to_world(self.depot_rc)
         return float(x), float(y)
+
+    @property
+    def docks_xy(self) -> tuple[tuple[float, float], ...] | None:
+        """World positions (metres) of the docks' cell centres, or None (one shared depot)."""
+        if self.docks_rc is None:
+            return None
+        return tuple(tuple(float(v) for v in self.grid.cell_to_world(rc)) for rc in self.docks_rc)
 
     @property
     def n_reachable(self) -> int:
@@ -106,7 +116,9 @@ def distance_to_wall_m(grid: GridMap) -> np.ndarray:
 def make_workspace(grid: GridMap, depot_xy=None, robot_radius_m: float = 0.0, cleanup: CleanMap | None = None) -> Workspace:
     """The workspace of `grid` for a robot of radius `robot_radius_m` starting at `depot_xy`.
 
-    `depot_xy` (x, y) in metres, world frame; the depot is the cell holding it. When None,
+    `depot_xy` (x, y) in metres, world frame; the depot is the cell holding it. A sequence of
+    (x, y), one per robot, gives each robot its own dock (the first is the depot; each must
+    lie in the depot's configuration space component, or the error names it). When None,
     the default depot is the cell farthest from any blocked cell within the largest
     8-connected component of the configuration space (free cells at least `robot_radius_m`
     from the nearest blocked cell); ties go to the first cell in row-major order.
@@ -127,12 +139,22 @@ def make_workspace(grid: GridMap, depot_xy=None, robot_radius_m: float = 0.0, cl
             f"{grid.source}: the robot (radius {radius_m:g} m) fits nowhere: the widest free space is "
             f"{float(clearance_m.max()):.3g} m from a wall"
         )
+    several = depot_xy is not None and np.ndim(depot_xy) == 2 and len(depot_xy) > 1
+    docks_xy = tuple(depot_xy) if several else None
+    if several:
+        depot_xy = docks_xy[0]
+    elif depot_xy is not None and np.ndim(depot_xy) == 2:
+        depot_xy = depot_xy[0]
     if depot_xy is None:
         depot_rc = _default_depot(fits, clearance_m)
     else:
-        depot_rc = _depot_cell(grid, depot_xy, fits, clearance_m, radius_m)
+        depot_rc = _depot_cell(grid, depot_xy, fits, clearance_m, radius_m, "start 1" if several else "depot_xy")
     reachable = _component_of(grid.free, depot_rc)
     cspace = _component_of(fits & reachable, depot_rc)
+    docks_rc = None
+    if several:
+        docks_rc = tuple(_dock_cell(grid, xy, k, fits, clearance_m, radius_m, cspace, docks_xy[0])
+                         for k, xy in enumerate(docks_xy))
     targets = sight = None
     if cleanup is not None:
         if cleanup.target_free.shape != grid.shape:
@@ -141,7 +163,8 @@ def make_workspace(grid: GridMap, depot_xy=None, robot_radius_m: float = 0.0, cl
         targets.setflags(write=False)
     for array in (reachable, cspace, clearance_m):
         array.setflags(write=False)
-    workspace = Workspace(grid, depot_rc, reachable, cspace, radius_m, clearance_m, targets, sight, cleanup)
+    workspace = Workspace(grid, depot_rc, reachable, cspace, radius_m, clearance_m, targets, sight, cleanup,
+                          docks_rc)
     if workspace.n_unreachable_free:
         log.warning(
             "%s: %d free cells are not reachable from the depot %s and are left out",
@@ -157,16 +180,26 @@ def _robot_radius(value) -> float:
     return float(value)
 
 
-def _depot_cell(grid, depot_xy, fits, clearance_m, radius_m) -> tuple[int, int]:
+def _dock_cell(grid, xy, k, fits, clearance_m, radius_m, cspace, first_xy) -> tuple[int, int]:
+    """Robot ``k``'s dock cell: in the map, free, the robot fits, and connected to dock 1."""
+    r, c = _depot_cell(grid, xy, fits, clearance_m, radius_m, f"start {k + 1}")
+    if not cspace[r, c]:
+        raise ParamError(f"{grid.source}: start {k + 1} {tuple(float(v) for v in xy)} (cell {r}, {c}) cannot "
+                         f"reach start 1 {tuple(float(v) for v in first_xy)}: they are in different free "
+                         "components")
+    return r, c
+
+
+def _depot_cell(grid, depot_xy, fits, clearance_m, radius_m, label="depot_xy") -> tuple[int, int]:
     try:
         xy = np.asarray(depot_xy, dtype=np.float64)
     except (TypeError, ValueError):
         xy = np.empty(0)
     if xy.shape != (2,) or not np.isfinite(xy).all():
-        raise ParamError(f"depot_xy must be (x, y) in metres, got {depot_xy!r}")
+        raise ParamError(f"{label} must be (x, y) in metres, got {depot_xy!r}")
     rc = grid.world_to_cell(xy)
     r, c = int(rc[0]), int(rc[1])
-    where = f"{grid.source}: depot_xy {tuple(xy.tolist())} (cell {r}, {c})"
+    where = f"{grid.source}: {label} {tuple(xy.tolist())} (cell {r}, {c})"
     if not grid.contains(rc):
         h, w = grid.shape
         raise ParamError(f"{where} is outside the {h}x{w} map")
