@@ -5,8 +5,10 @@ the distance between their centres is <= range and every cell whose interior the
 centre-to-centre segment passes through is free (touching a corner only does not count).
 
 The crossed cells depend only on the offset q - g, so they are enumerated once per offset,
-with exact integer arithmetic, and then checked by table look-up. This module shares no code
-with the ray-casting kernel.
+with exact integer arithmetic, and then checked by table look-up (``exact_window``); the
+certificate walks the same cells one segment at a time in numba, stopping at the first
+blocked one (``gridplan.kernels.exact``), or marches (``gridplan.los``) from a window radius
+of ``MARCH_MIN_RADIUS_PX``. This module shares no code with the ray-casting kernel.
 
 >>> import numpy as np
 >>> free = np.ones((3, 3), bool); free[1, 1] = False
@@ -21,6 +23,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from gridplan.kernels.exact import segments_from
 from gridplan.los import pad_blocked, segments_free_doubled
 
 log = logging.getLogger(__name__)
@@ -244,10 +247,7 @@ def certify(free, targets, guards_rc, range_px: float, *, claimed_windows=None) 
     if R >= MARCH_MIN_RADIUS_PX:  # segment march: no O(R^3) offset table
         skip, skip_t = pad_blocked(free)
     else:
-        table = offset_table(range_px)
         padded = np.pad(free, R + 1, constant_values=False)
-        padded_flat = padded.ravel()
-        flat_offsets = _flat_offsets(table, padded.shape[1])
     todo = targets.copy()
 
     def sweep(claims_of):
@@ -265,8 +265,8 @@ def certify(free, targets, guards_rc, range_px: float, *, claimed_windows=None) 
             if R >= MARCH_MIN_RADIUS_PX:
                 seen = _march_seen(skip, skip_t, (gr, gc), np.stack([r0 + flat // size, c0 + flat % size], 1))
             else:
-                g_flat = (gr + R + 1) * padded.shape[1] + gc + R + 1
-                seen = _check_offsets(padded_flat, g_flat, table, flat_offsets, flat)
+                seen = segments_from(padded, gr + R + 1, gc + R + 1,
+                                     np.stack([gr + 1 + flat // size, gc + 1 + flat % size], 1))
             hit = flat[seen]
             todo[r0 + hit // size, c0 + hit % size] = False
 

@@ -131,6 +131,7 @@ def _gather(bits, r0, c0, vps, S, out):
         dst = out[w].ravel()
         for i in range(S):
             for q in range(0, S, 64):
+                any_set = np.uint64(0)
                 for b in range(m):
                     pos = col[b] + q
                     at = base[b] + (pos >> 6)
@@ -139,8 +140,13 @@ def _gather(bits, r0, c0, vps, S, out):
                     if s:
                         v |= flat[at + 1] << (np.uint64(64) - s)
                     x[b] = v
-                _transpose64(x)
+                    any_set |= v
                 row = i * S + q
+                if any_set == 0:  # blocked or covered there in every window
+                    for jj in range(min(64, S - q)):
+                        dst[row + jj] = 0
+                    continue
+                _transpose64(x)
                 for jj in range(min(64, S - q)):
                     dst[row + jj] = x[jj]
             for b in range(m):

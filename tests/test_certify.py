@@ -56,3 +56,36 @@ def test_certify_uses_claims_only_as_a_hint():
     claims = np.ones((1, 13, 13), bool)  # claims everything in range
     cert = certify(free, free, np.array([[1, 1]]), 6.0, claimed_windows=claims)
     assert cert.n_seen == 9 and cert.n_targets == 18
+
+
+def test_segment_walk_is_the_crossed_cells_relation():
+    """The numba walk (certify, complete_window, BP's path) tests exactly the crossed cells."""
+    from gridplan.kernels.exact import segment_free, segments_from
+
+    rng = np.random.default_rng(11)
+    free = rng.random((41, 41)) > 0.04
+    free[20, 20] = True
+    offsets = [(dr, dc) for dr in range(-20, 21) for dc in range(-20, 21)]
+    expected = []
+    for dr, dc in offsets:
+        cells = crossed_cells(dr, dc) + 20
+        expected.append(bool(free[cells[:, 0], cells[:, 1]].all()))
+    got = segments_from(free, 20, 20, np.array(offsets, dtype=np.int64) + 20)
+    assert got.tolist() == expected
+    assert not segment_free(free, 20, 20, 20, 45)  # off the array: blocked
+
+
+def test_complete_window_search_equals_rings():
+    """The breadth-first completion adds the same cells as the ring-by-ring reference."""
+    from gridplan.placement._exact import complete_window, complete_window_rings, pad_free
+    from gridplan.visibility import VisibilityKernel
+
+    rng = np.random.default_rng(4)
+    for _ in range(20):
+        free = rng.random((40, 50)) > rng.uniform(0.0, 0.35)
+        range_px = float(rng.uniform(1.0, 15.0))
+        padded = pad_free(free, range_px)
+        cells = np.argwhere(free)
+        vps = cells[rng.choice(len(cells), 4, replace=False)]
+        for rc, window in zip(vps, VisibilityKernel(free, range_px).windows(vps)):
+            assert (complete_window(padded, rc, window, range_px) == complete_window_rings(padded, rc, window, range_px)).all()

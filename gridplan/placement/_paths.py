@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 from skimage.graph import MCP_Geometric
 
-from gridplan.los import segments_free
+from gridplan.kernels.exact import segments_from
 
 
 def last_segment_to_nearest_guard(cspace: np.ndarray, p, guards_rc: np.ndarray, radius_px: int):
@@ -65,9 +65,9 @@ def _search(cspace: np.ndarray, p, guards_rc: np.ndarray, radius_px: int):
     path = np.asarray(mcp.traceback(tuple(nearest)))  # from p to the guard
     if len(path) == 1:
         return path[0] + (r0, c0), cost
-    # the exact centre-to-centre test of every path cell from p at once; for segments between
-    # cell centres "stays in closed free cells" (_los) is the same relation as exact_visible
-    seen = segments_free(local, np.repeat(path[:1] + 0.5, len(path) - 1, axis=0), path[1:] + 0.5)
+    # the exact centre-to-centre test of every path cell from p (the crossed cells free; for
+    # segments between cell centres the same relation as "stays in closed free cells", los)
+    seen = segments_from(local, int(path[0, 0]), int(path[0, 1]), np.ascontiguousarray(path[1:], dtype=np.int64))
     blocked = np.flatnonzero(~seen)
     upto = len(seen) if len(blocked) == 0 else max(int(blocked[0]), 1)
     return path[upto] + (r0, c0), cost

@@ -81,6 +81,8 @@ def _cover_regions(state: CoverState, phase_mask: np.ndarray, rng, params: BPPar
     while stack:
         region = stack.pop()
         region.mask &= state.uncovered[region.box]
+        if region.area < params.crumb_cells:  # so is every part of it: all left to the crumbs
+            continue
         parts = components(region.mask, region.r0, region.c0)
         if len(parts) != 1:
             stack.extend(parts)
