@@ -11,6 +11,7 @@ placement seed (another guard count, same bucket) costs.
     python bench/routing.py                 # a few minutes
     python bench/routing.py --scaling 250 500 1000 2000 --peers    # issue 14's rows (long)
     python bench/routing.py --willow --peers                     # cleaned willow, 945 points
+    python bench/routing.py --missions     # time objective vs metres; 4 docks vs OR-Tools
     python bench/routing.py --seed-counts 1 16 --sizes 200 --skip-random
     python bench/routing.py --only-map --seed-counts 1 16 64
 """
@@ -257,7 +258,16 @@ def main(argv=None):
     ap.add_argument("--seeds", type=int, default=64)
     ap.add_argument("--peers", action="store_true", help="LKH-3 (elkai) and OR-Tools at equal time")
     ap.add_argument("--willow", action="store_true", help="the cleaned willow instance only")
+    ap.add_argument("--missions", action="store_true",
+                    help="time objective vs metres on map B; 4 docks on map C vs OR-Tools (bench/missions.py)")
     args = ap.parse_args(argv)
+    if args.missions:
+        import missions
+
+        print(f"machine: {platform.node()} {platform.machine()}, {os.cpu_count()} CPUs, "
+              f"load average {os.getloadavg()[0]:.1f}")
+        missions.main()
+        return
     routing = RoutingParams(som=som_params(args.gain0))
     if args.scaling or args.willow:
         print(f"machine: {platform.node()} {platform.machine()}, {os.cpu_count()} CPUs, "

@@ -124,7 +124,13 @@ class SweepSpec:
         return spec
 
     def validate(self, where: str = "sweep") -> None:
-        """Every combination must make valid PlanParams (checked before any task runs)."""
+        """Every combination must make valid PlanParams (checked before any task runs). The
+        sweep measures the paper's objective, the longest route in metres: a speed or a dwell in
+        ``plan`` is refused."""
+        for key in ("speed_mps", "dwell_s"):
+            if self.plan.get(key):
+                raise ParamError(f"{where}: plan: {key} is not a sweep setting (a sweep measures the longest "
+                                 "route in metres)")
         for r in self.ranges_m:
             for m in self.robots:
                 for method in self.methods:

@@ -309,6 +309,7 @@ SWEEP_TYPOS = {
     "placements 0": ("placements: 0\n", "placements must be an integer >= 1"),
     "range NaN": ("ranges_m: [.nan]\n", "range_m must be a finite number"),
     "method typo": ("methods: [bpp]\n", "unknown placement method 'bpp'"),
+    "speed in a sweep": ("plan: {{speed_mps: 0.5}}\n", "speed_mps is not a sweep setting"),
 }
 
 
