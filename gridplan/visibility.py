@@ -155,9 +155,12 @@ class VisibilityKernel:
             return np.zeros((0, self.window_size, self.window_size), dtype=bool)
         vps = self._viewpoints(viewpoints_rc)
         words = nb_windows(self._free_bits, vps, self._tables)
-        shifts = np.arange(64, dtype=np.uint64)[None, :, None, None]
-        bits = ((words[:, None] >> shifts) & np.uint64(1)).astype(bool)
-        return bits.reshape((-1,) + words.shape[1:])[: len(vps)]
+        out = np.empty((len(vps),) + words.shape[1:], dtype=bool)
+        for w in range(len(words)):
+            n = min(64, len(vps) - 64 * w)
+            shifts = np.arange(n, dtype=np.uint64)[:, None, None]
+            out[64 * w : 64 * w + n] = (words[w][None] >> shifts) & np.uint64(1)
+        return out
 
     __call__ = windows
 

@@ -188,3 +188,31 @@ def test_bp_crumbs_left_to_rds_steps_stay_certified(shared_maps):
         p = place(ws, range_m=1.0, method="bp", seed=2, params=BPParams(crumb_cells=crumb_cells))
         _check_certified(grid, p)
         assert "crumbs" in p.phase_s
+
+
+def test_nearest_goal_path_is_a_shortest_path():
+    """BP's numba Dijkstra finds scikit-image MCP_Geometric's cost (the search it replaced),
+    along a path of 8-neighbour steps through passable cells ending on a goal."""
+    from skimage.graph import MCP_Geometric
+
+    from gridplan.kernels.gridpath import nearest_goal_path
+
+    rng = np.random.default_rng(8)
+    for _ in range(30):
+        passable = rng.random((30, 40)) > 0.3
+        start = tuple(np.argwhere(passable)[0])
+        goals = np.argwhere(passable)[rng.choice(passable.sum(), 4, replace=False)]
+        goal = np.zeros_like(passable)
+        goal[goals[:, 0], goals[:, 1]] = True
+        path, cost = nearest_goal_path(passable, goal, *start)
+        mcp = MCP_Geometric(np.where(passable, 1.0, np.inf))
+        costs, _ = mcp.find_costs([start])
+        best = costs[goals[:, 0], goals[:, 1]].min()
+        if not np.isfinite(best):
+            assert len(path) == 0
+            continue
+        assert np.isclose(cost, best)
+        steps = np.diff(path, axis=0)
+        assert (np.abs(steps).max(axis=1) == 1).all() and passable[path[:, 0], path[:, 1]].all()
+        assert tuple(path[0]) == start and goal[path[-1, 0], path[-1, 1]]
+        assert np.isclose(np.where(np.abs(steps).sum(axis=1) == 2, np.sqrt(2), 1.0).sum(), cost)

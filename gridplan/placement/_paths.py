@@ -2,10 +2,11 @@
 
 BP's external-region rule needs "the guard nearest to p by path length and the shortest path
 from it to p", but only the path's last straight segment. ``last_segment_to_nearest_guard``
-runs a geometric minimum-cost path (scikit-image ``MCP_Geometric``, 8-connected, diagonal
-cost sqrt 2) from ``p`` over configuration-space cells of a window, stops at the first guard
-reached, and string-pulls the end: ``v(n-1)`` is the farthest cell along the path from ``p``
-whose straight segment to ``p`` is free.
+runs Dijkstra (``gridplan.kernels.gridpath``, numba: 8-connected, diagonal cost sqrt 2, the
+costs of scikit-image's ``MCP_Geometric`` that it replaced) from ``p`` over
+configuration-space cells of a window, stops at the first guard settled, and string-pulls
+the end: ``v(n-1)`` is the farthest cell along the path from ``p`` whose straight segment to
+``p`` is free.
 
 >>> import numpy as np
 >>> cspace = np.ones((5, 7), bool); cspace[1:, 3] = False
@@ -15,9 +16,9 @@ whose straight segment to ``p`` is free.
 from __future__ import annotations
 
 import numpy as np
-from skimage.graph import MCP_Geometric
 
 from gridplan.kernels.exact import segments_from
+from gridplan.kernels.gridpath import nearest_goal_path
 
 
 def last_segment_to_nearest_guard(cspace: np.ndarray, p, guards_rc: np.ndarray, radius_px: int):
@@ -55,19 +56,16 @@ def _search(cspace: np.ndarray, p, guards_rc: np.ndarray, radius_px: int):
     g = g[local[g[:, 0], g[:, 1]]] if len(g) else g
     if len(g) == 0:
         return None
-    mcp = MCP_Geometric(np.where(local, 1.0, np.inf))
-    costs, _ = mcp.find_costs([(pr - r0, pc - c0)], ends=[tuple(x) for x in g], find_all_ends=False)
-    reached = g[np.isfinite(costs[g[:, 0], g[:, 1]])]
-    if len(reached) == 0:
+    goal = np.zeros(local.shape, dtype=bool)
+    goal[g[:, 0], g[:, 1]] = True
+    path, cost = nearest_goal_path(local, goal, pr - r0, pc - c0)  # from p to the guard
+    if len(path) == 0:
         return None
-    nearest = reached[int(np.argmin(costs[reached[:, 0], reached[:, 1]]))]
-    cost = float(costs[nearest[0], nearest[1]])
-    path = np.asarray(mcp.traceback(tuple(nearest)))  # from p to the guard
     if len(path) == 1:
-        return path[0] + (r0, c0), cost
+        return path[0] + (r0, c0), float(cost)
     # the exact centre-to-centre test of every path cell from p (the crossed cells free; for
     # segments between cell centres the same relation as "stays in closed free cells", los)
-    seen = segments_from(local, int(path[0, 0]), int(path[0, 1]), np.ascontiguousarray(path[1:], dtype=np.int64))
+    seen = segments_from(local, int(path[0, 0]), int(path[0, 1]), path[1:])
     blocked = np.flatnonzero(~seen)
     upto = len(seen) if len(blocked) == 0 else max(int(blocked[0]), 1)
-    return path[upto] + (r0, c0), cost
+    return path[upto] + (r0, c0), float(cost)
