@@ -81,10 +81,15 @@ def arc_rule(state: CoverState, region: Region, rng: np.random.Generator) -> boo
     configuration space). Without an arc, c is the region cell farthest from g within 2d."""
     border = np.argwhere(border_of(region.mask)) + (region.r0, region.c0)
     g = border[rng.integers(len(border))]
-    cells = region.cells()
+    two_d = 2.0 * state.range_px
+    # only the region's cells within 2d + 1 of g can be on the circle or within 2d: the same
+    # cells in the same order as over the whole region, at the cost of that square
+    reach = int(np.ceil(two_d)) + 1
+    r0, c0 = max(int(g[0]) - reach - region.r0, 0), max(int(g[1]) - reach - region.c0, 0)
+    near = region.mask[r0 : int(g[0]) + reach + 1 - region.r0, c0 : int(g[1]) + reach + 1 - region.c0]
+    cells = np.argwhere(near) + (region.r0 + r0, region.c0 + c0)
     offset = cells - g
     dist = np.hypot(offset[:, 0], offset[:, 1])
-    two_d = 2.0 * state.range_px
     on_circle = np.abs(dist - two_d) <= 0.75
     if on_circle.any():
         c = _arc_midpoint(g, cells[on_circle], two_d)
