@@ -7,7 +7,8 @@ the drawn plans' guard counts with and without the clean-up (it must leave them 
 
 Per (map, range, method, setting): median over seeds of guards, of ``raw_fraction`` (exact, the
 uncleaned map's reachable free cells seen on the uncleaned map) and of the placement seconds
-(``Placement.total_s``: method, pruning or selection, certificate, repair, raw certificate);
+(``Placement.total_s``, wall: method, pruning or selection, certificate, repair, raw
+certificate) and its process CPU seconds;
 the first placement of each (map, range) is a warm-up (kernel compilation) and not counted.
 The seeds alternate between the methods and settings (same machine load for each).
 """
@@ -42,7 +43,8 @@ RAW = {"clean_m": 0.0, "speck_m2": 0.0}
 
 
 def _run(path, resolution_m, range_m, methods, settings, seeds):
-    """{(method, setting name): [(guards, fraction, raw_fraction, seconds), ...]} and the workspaces."""
+    """{(method, setting name): [(guards, fraction, raw_fraction, seconds, CPU seconds), ...]} and the
+    workspaces."""
     spaces = {}
     for name, (map_kw, coverage) in settings.items():
         params = PlanParams(range_m=range_m, map=MapParams(resolution_m=resolution_m, **map_kw))
@@ -53,9 +55,11 @@ def _run(path, resolution_m, range_m, methods, settings, seeds):
     for seed in range(seeds):
         for method in methods:
             for name, (ws, params, coverage) in spaces.items():
+                cpu = time.process_time()
                 p = place(ws, range_m=range_m, method=method, seed=seed,
                           params=params.replace(method=method).placement_params, coverage=coverage)
-                out[method, name].append((p.n_guards, p.coverage_fraction, p.raw_fraction, p.total_s))
+                cpu = time.process_time() - cpu
+                out[method, name].append((p.n_guards, p.coverage_fraction, p.raw_fraction, p.total_s, cpu))
     return out, spaces
 
 
@@ -80,8 +84,8 @@ def main():
           f"(the uncleaned map). Raw coverage: exact fraction of the raw map's reachable free cells seen there.")
     print()
     print(f"| map | range m | method | guards defaults | guards coverage {args.coverage:g} | guards raw | raw coverage "
-          f"defaults / {args.coverage:g} | placement s defaults / raw | dropped targets | specks |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+          f"defaults / {args.coverage:g} | placement s defaults / raw | CPU s defaults | dropped targets | specks |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for name in args.scans:
         path, res, ranges = SCANS[name]
         for range_m in ranges:
@@ -100,6 +104,7 @@ def main():
                          f"{_median(part, 0):g}" if part else "-", f"{_median(raw, 0):g}" if raw else "-",
                          f"{_median(got['defaults'], 2):.4f}" + (f" / {_median(part, 2):.4f}" if part else ""),
                          f"{_median(got['defaults'], 3):.1f}" + (f" / {_median(raw, 3):.1f}" if raw else ""),
+                         f"{_median(got['defaults'], 4):.1f}",
                          str(ws.n_dropped_targets), str(ws.cleanup.n_specks if ws.cleanup is not None else 0)]
                 print("| " + " | ".join(cells) + " |", flush=True)
     if args.drawn:

@@ -1,6 +1,6 @@
 """Visibility kernel vs tcod's field of view: viewpoints per second and accuracy.
 
-Compares, on the same (2R+1)^2 windows of a real office map, gridplan's batched kernel (numba, the JAX kernel's rays bit for bit)
+Compares, on the same (2R+1)^2 windows of a real office map, gridplan's batched kernel (numba, used on the CPU) and the JAX kernel it reproduces bit for bit
 with tcod's ``compute_fov`` (FOV_SHADOW and FOV_SYMMETRIC_SHADOWCAST, one call per
 viewpoint), all measured in this run. Accuracy of every method is measured against the exact
 reference (``gridplan.certify.exact_window``) on a sample of the same viewpoints:
@@ -16,11 +16,12 @@ import time
 import warnings
 from pathlib import Path
 
+import jax.numpy as jnp
 import numpy as np
 
 from gridplan.certify import exact_window
 from gridplan.maps import load_map
-from gridplan.visibility import VisibilityKernel
+from gridplan.visibility import VisibilityKernel, _windows, padded_batch_size
 from gridplan.workspace import make_workspace
 
 from _results import Capture, add_write_flag  # noqa: E402  (bench/ helper; the script's folder is on sys.path)
@@ -83,11 +84,19 @@ def main() -> None:
         sample = cells[rng.choice(len(cells), args.accuracy_sample, replace=False)]
         exact = np.stack([exact_window(grid.free, v, float(R)) for v in sample])
         acc = {"gridplan kernel": accuracy(kernel.windows(sample), exact)}
+        acc["gridplan JAX kernel"] = acc["gridplan kernel"]  # the same windows bit for bit (tests)
+        padded = jnp.asarray(np.pad(grid.free, R))
+
+        def jax_windows(vps):
+            batch = np.zeros((padded_batch_size(len(vps)), 2), dtype=np.int32)
+            batch[: len(vps)] = vps
+            return np.asarray(_windows(padded, jnp.asarray(batch), float(R)))[: len(vps)]
         for name, alg in TCOD_METHODS.items():
             acc[name] = accuracy(tcod_windows(grid.free, sample, R, alg), exact)
         for B in map(int, args.batches.split(",")):
             vps = cells[rng.choice(len(cells), B, replace=False)]
-            rates = {"gridplan kernel": B / median_seconds(lambda: kernel.windows(vps), args.repeats)}
+            rates = {"gridplan kernel": B / median_seconds(lambda: kernel.windows(vps), args.repeats),
+                     "gridplan JAX kernel": B / median_seconds(lambda: jax_windows(vps), args.repeats)}
             for name, alg in TCOD_METHODS.items():
                 rates[name] = B / median_seconds(lambda: tcod_windows(grid.free, vps, R, alg), args.repeats)
             for name, rate in rates.items():

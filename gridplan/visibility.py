@@ -20,6 +20,8 @@ from gridplan.kernels.bitset import WORD_BITS, pack_batch, subtract, unpack_batc
 from gridplan.kernels.visibility import octant_tables, visibility_words
 from gridplan.kernels.visibility_numba import gains as nb_gains
 from gridplan.kernels.visibility_numba import numba_tables, row_bits
+from gridplan.kernels.visibility_numba import unpack as nb_unpack
+from gridplan.kernels.visibility_numba import unpack_one as nb_unpack_one
 from gridplan.kernels.visibility_numba import windows as nb_windows
 
 
@@ -156,10 +158,7 @@ class VisibilityKernel:
         vps = self._viewpoints(viewpoints_rc)
         words = nb_windows(self._free_bits, vps, self._tables)
         out = np.empty((len(vps),) + words.shape[1:], dtype=bool)
-        for w in range(len(words)):
-            n = min(64, len(vps) - 64 * w)
-            shifts = np.arange(n, dtype=np.uint64)[:, None, None]
-            out[64 * w : 64 * w + n] = (words[w][None] >> shifts) & np.uint64(1)
+        nb_unpack(words, len(vps), out)
         return out
 
     __call__ = windows
@@ -202,8 +201,9 @@ class PackedWindows:
         """Bool (S, S): window of batch element b."""
         if not 0 <= b < self.n:
             raise IndexError(b)
-        word, bit = divmod(int(b), 64)
-        return ((self.words[word] >> np.uint64(bit)) & np.uint64(1)).astype(bool)
+        out = np.empty(self.words.shape[1:], dtype=bool)
+        nb_unpack_one(self.words, int(b), out)
+        return out
 
 
 def visibility_windows(free: np.ndarray, viewpoints_rc: np.ndarray, range_px: float) -> np.ndarray:

@@ -215,6 +215,30 @@ def _popcounts(words, masked, n):
     return counts
 
 
+@nb.njit(**_JIT)
+def unpack(words, n, out):
+    """out bool (n, S, S): window b = bit b % 64 of words[b // 64] (uint64 (n_words, S, S))."""
+    S = words.shape[1]
+    for b in range(n):
+        w = b >> 6
+        shift = np.uint64(b & 63)
+        src = words[w]
+        dst = out[b]
+        for i in range(S):
+            for j in range(S):
+                dst[i, j] = (src[i, j] >> shift) & np.uint64(1)
+
+
+@nb.njit(**_JIT)
+def unpack_one(words, b, out):
+    """out bool (S, S): window b of ``words``."""
+    src = words[b >> 6]
+    shift = np.uint64(b & 63)
+    for i in range(src.shape[0]):
+        for j in range(src.shape[1]):
+            out[i, j] = (src[i, j] >> shift) & np.uint64(1)
+
+
 def visible_words(free_bits: np.ndarray, viewpoints_rc: np.ndarray, tables: NumbaTables, out: np.ndarray) -> None:
     """Visibility windows of the viewpoints into ``out`` (uint64 (ceil(B / 64), S, S), zeroed);
     ``free_bits``: ``row_bits`` of the map padded with R blocked cells, so that the window of
