@@ -175,6 +175,8 @@ class VisibilityKernel:
         the candidates' windows, not with the map."""
         vps = self._viewpoints(viewpoints_rc)
         S = self.window_size
+        if len(vps) == 0:
+            return np.zeros(0, dtype=np.int64), PackedWindows(np.zeros((1, S, S), np.uint64), 0)
         top, left = vps.min(axis=0)  # padded cells of the candidates' windows: [top, bottom + S)
         bottom, right = vps.max(axis=0) + S
         crop = np.zeros((bottom - top, right - left), dtype=bool)
