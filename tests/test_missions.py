@@ -1,5 +1,6 @@
 """Missions in seconds from several docks (issue 15): the time objective as a cost matrix, one
-dock per robot in the SOM, the moves and the plan, and the plan's files."""
+dock per robot in the SOM, the moves and the plan, and the plan's files; on random maps
+(`tests/test_properties.py`'s), docks and mission times checked independently."""
 import itertools
 import json
 
@@ -154,3 +155,72 @@ def test_time_objective_shortens_the_longest_mission():
     assert np.array_equal(metres.guards_rc, timed.guards_rc)
     metre_plan_time = max(r.length_m / 0.5 + 20.0 * len(r.guards) for r in metres.robots)
     assert timed.longest_s <= metre_plan_time + 1e-6
+
+
+# --- random maps: docks and the time objective, checked independently (tests/test_properties) ---
+
+from hypothesis import event, given, settings, strategies as st  # noqa: E402
+
+from gridplan.errors import GridplanError, MapError, ParamError  # noqa: E402
+from test_properties import (PROPERTY, RES, clearance_cells, component, room_maps,  # noqa: E402
+                             segment_ok_exact, world_to_rc)
+
+mission_params = st.fixed_dictionaries({
+    "range_m": st.sampled_from((1.5, 10.0)),
+    "robots": st.integers(2, 3),
+    "method": st.sampled_from(("rds", "bp")),
+    "robot_radius_m": st.sampled_from((0.0, 0.1)),
+    "speed_mps": st.sampled_from((None, 0.5)),
+    "dwell_s": st.sampled_from((0.0, 3.0)),
+})
+
+
+@settings(PROPERTY, max_examples=25)
+@given(free=room_maps(), params=mission_params, starts=st.lists(st.integers(0, 10**6), min_size=1, max_size=3))
+def test_docks_and_mission_times_on_random_maps(free, params, starts):
+    """One start or one per robot on random office maps: the plan routes every guard once,
+    each robot's path starts and ends at its own dock and stays in the configuration space,
+    time_s is driving plus dwell; or the error is a documented one, and true."""
+    params = dict(params)
+    if params["speed_mps"] is None:
+        params["dwell_s"] = 0.0
+    m = params["robots"]
+    starts = starts[:1] if len(starts) < m else starts[:m]
+    grid = gridplan.GridMap.from_array(free, resolution_m=RES)
+    fits = free & (clearance_cells(free) >= params["robot_radius_m"] / RES - 1e-6)
+    cells = np.argwhere(free)
+    docks_rc = [tuple(int(v) for v in cells[s % len(cells)]) for s in starts]
+    docks_xy = [tuple(float(v) for v in grid.cell_to_world(rc)) for rc in docks_rc]
+    start_xy = docks_xy[0] if len(docks_xy) == 1 else tuple(docks_xy)
+    try:
+        p = gridplan.plan(grid, PlanParams.from_dict({**params, "start_xy": start_xy, "routings": 2,
+                                                      "map": {"clean_m": 0.0, "speck_m2": 0.0}}))
+    except GridplanError as exc:
+        message = str(exc)
+        event(f"refused: {message.split(':')[-1][:40]}")
+        if "fits nowhere" in message:
+            assert isinstance(exc, MapError) and not fits.any(), message
+        elif "closer than the robot radius" in message:
+            assert isinstance(exc, ParamError) and not all(fits[rc] for rc in docks_rc), message
+        elif "cannot reach start 1" in message:
+            cspace = component(fits & component(free, docks_rc[0]), docks_rc[0])
+            assert isinstance(exc, ParamError) and not all(cspace[rc] for rc in docks_rc), message
+        else:
+            raise AssertionError(f"undocumented error: {type(exc).__name__}: {message}") from exc
+        return
+    event(f"planned, {len(set(docks_rc))} dock(s), {'time' if params['speed_mps'] else 'metres'}")
+    cspace = component(fits & component(free, docks_rc[0]), docks_rc[0])
+    assert all(cspace[rc] for rc in docks_rc)
+    assert sorted(g for r in p.robots for g in r.guards) == list(range(len(p.guards_xy)))
+    robot_docks = [docks_rc[0]] * m if len(docks_rc) == 1 else docks_rc
+    for route, dock in zip(p.robots, robot_docks):
+        path = world_to_rc(grid, route.path_xy)
+        centre = np.array(dock) + 0.5
+        assert np.allclose(path[0], centre) and np.allclose(path[-1], centre)
+        assert all(segment_ok_exact(cspace, a, b) for a, b in zip(path[:-1], path[1:]))
+        if params["speed_mps"] is None:
+            assert route.time_s is None
+        else:
+            assert route.time_s == pytest.approx(route.length_m / params["speed_mps"]
+                                                 + params["dwell_s"] * len(route.guards))
+    assert p.longest >= p.lower_bound - 1e-6
