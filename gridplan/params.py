@@ -111,15 +111,6 @@ class PlanParams:
         check_method_name(self.method)  # the registry names the known methods (importing none)
 
     @property
-    def docks_xy(self) -> tuple[tuple[float, float], ...] | None:
-        """One ``(x, y)`` per robot (the shared start repeated), or None for the default depot."""
-        if self.start_xy is None:
-            return None
-        if isinstance(self.start_xy[0], tuple):
-            return self.start_xy
-        return (self.start_xy,) * self.robots
-
-    @property
     def placement_params(self):
         """The params dataclass of the chosen placement method."""
         return getattr(self, self.method, None)
@@ -172,7 +163,7 @@ def _check_starts(start, robots: int):
             raise ParamError(f"{what} must be two numbers x, y in metres, got {xy!r}")
         for v in xy:
             _check_number(what, v, positive=False, allow_negative=True)
-        return tuple(float(v) if isinstance(v, float) else v for v in xy)
+        return tuple(xy)
 
     if isinstance(start, (list, tuple)) and start and all(isinstance(s, (list, tuple)) for s in start):
         if len(start) == 1:

@@ -68,13 +68,6 @@ class Workspace:
         return float(x), float(y)
 
     @property
-    def docks_xy(self) -> tuple[tuple[float, float], ...] | None:
-        """World positions (metres) of the docks' cell centres, or None (one shared depot)."""
-        if self.docks_rc is None:
-            return None
-        return tuple(tuple(float(v) for v in self.grid.cell_to_world(rc)) for rc in self.docks_rc)
-
-    @property
     def n_reachable(self) -> int:
         return int(np.count_nonzero(self.reachable))
 
