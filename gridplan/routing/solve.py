@@ -114,7 +114,8 @@ def solve_minmax(points, *, depot=0, m: int, seeds=1, distances=None,
         dist = np.linalg.norm(xy[:, None, :] - xy[None, :, :], axis=-1)
     else:
         dist = _validate.check_distances(distances, n, docks)
-    guards = [i for i in range(n) if i not in set(docks.tolist())]
+    is_dock = set(docks.tolist())
+    guards = [i for i in range(n) if i not in is_dock]
 
     if len(guards) <= m:    # one guard per robot (optimal at one depot)
         routes = _few_guards(guards, dist, docks)
