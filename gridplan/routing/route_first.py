@@ -27,7 +27,7 @@ from __future__ import annotations
 import numpy as np
 
 from gridplan.kernels import tsp
-from gridplan.routing.local_search import minmax_local_search, route_docks, route_lengths
+from gridplan.routing.local_search import minmax_local_search, route_docks, route_length, route_lengths
 from gridplan.routing.params import LocalSearchParams, RouteFirstParams
 
 
@@ -41,9 +41,16 @@ def route_first_routes(dist: np.ndarray, depot: int, m: int,
     return tsp.split_tour(tour, dist, depot, m)
 
 
-def _score(routes, dist, depot):
-    lengths = route_lengths(routes, dist, depot).tolist()
-    return max(lengths), sum(lengths)
+def score(routes, dist, depot) -> tuple[float, float]:
+    """(longest, total) of a route set: its lexicographic order (compare with :func:`better`)."""
+    lengths = route_lengths(routes, dist, depot)
+    return float(lengths.max(initial=0.0)), float(lengths.sum())
+
+
+def better(a, b, tol: float = 1e-9) -> bool:
+    """Whether score ``a`` beats ``b``: a shorter longest route (by more than ``tol``), or the
+    same longest and a shorter total."""
+    return a[0] < b[0] - tol or (a[0] <= b[0] + tol and a[1] < b[1] - tol)
 
 
 def polish(routes, dist: np.ndarray, depot, ls: LocalSearchParams, nearest, *,
@@ -52,15 +59,14 @@ def polish(routes, dist: np.ndarray, depot, ls: LocalSearchParams, nearest, *,
     ``depot``: the shared depot or one dock per route."""
     routes = [list(r) for r in routes]
     docks = route_docks(depot, len(routes))
-    best = _score(routes, dist, docks)
+    best = score(routes, dist, docks)
     for _ in range(rounds):
         cand = [tsp.improve_route(r, dist, int(d)) for r, d in zip(routes, docks)]
         cand, _ = minmax_local_search(cand, dist, docks, ls, nearest=nearest)
-        score = _score(cand, dist, docks)
-        if score[0] < best[0] - tol or (score[0] <= best[0] + tol and score[1] < best[1] - tol):
-            routes, best = cand, score
-        else:
+        cand_score = score(cand, dist, docks)
+        if not better(cand_score, best, tol):
             break
+        routes, best = cand, cand_score
     return routes
 
 
@@ -72,13 +78,13 @@ def finish(routes, dist: np.ndarray, depot, ls: LocalSearchParams, nearest, near
     if not with_tidy:
         return routes
     routes = tidy(routes, dist, depot, near_tidy, tol=tol)
-    best = _score(routes, dist, depot)
+    best = score(routes, dist, depot)
     for _ in range(rounds):
         cand = tidy(polish(routes, dist, depot, ls, nearest, tol=tol), dist, depot, near_tidy, tol=tol)
-        score = _score(cand, dist, depot)
-        if not (score[0] < best[0] - tol or (score[0] <= best[0] + tol and score[1] < best[1] - tol)):
+        cand_score = score(cand, dist, depot)
+        if not better(cand_score, best, tol):
             break
-        routes, best = cand, score
+        routes, best = cand, cand_score
     return routes
 
 
@@ -142,5 +148,5 @@ def tidy(routes, dist: np.ndarray, depot, nearest, *, max_moves: int = 100_000,
             routes[t].insert(routes[t].index(v), gi)
         for x in (s, t):
             routes[x] = tsp.improve_route(routes[x], dist, int(docks[x]))
-            lengths[x] = route_lengths([routes[x]], dist, int(docks[x]))[0]
+            lengths[x] = route_length(routes[x], dist, int(docks[x]))
     return routes

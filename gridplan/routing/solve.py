@@ -9,10 +9,10 @@ import numpy as np
 
 from gridplan.kernels.two_opt import two_opt_routes
 from gridplan.routing import _validate
-from gridplan.routing.local_search import minmax_local_search, nearest_points, route_lengths
+from gridplan.routing.local_search import minmax_local_search, nearest_points, route_docks, route_lengths
 from gridplan.routing.params import RoutingParams
 from gridplan.routing.result import MinMaxResult, RouteSet
-from gridplan.routing.route_first import finish as finish_routes, route_first_routes
+from gridplan.routing.route_first import better, finish as finish_routes, route_first_routes, score
 from gridplan.routing.som_batch import cpu_workers, som_routes
 from gridplan.kernels.tsp import minmax_lower_bound
 
@@ -25,16 +25,6 @@ def _best(routes_per_seed, dist, docks, seeds) -> RouteSet:
     b = int(longest.argmin())
     return RouteSet(tuple(tuple(int(g) for g in r) for r in routes_per_seed[b]), lengths[b],
                     longest, seeds[b], lengths.sum(axis=1))
-
-
-def _key(routes, dist, docks):
-    """Lexicographic order of route sets: longest, then total."""
-    lengths = route_lengths(routes, dist, docks)
-    return float(lengths.max(initial=0.0)), float(lengths.sum())
-
-
-def _better(a, b, tol=1e-9) -> bool:
-    return a[0] < b[0] - tol or (a[0] <= b[0] + tol and a[1] < b[1] - tol)
 
 
 def contract_docks(dist: np.ndarray, docks) -> tuple[np.ndarray, int]:
@@ -57,10 +47,9 @@ def lower_bound(dist: np.ndarray, depot, m: int, *, upper: float | None = None,
     valid on any matrix). ``iters`` defaults to ``clip(3e8 / n**2, 60, 300)`` subgradient steps
     (the dense spanning tree costs ``n**2`` each). ``depot``: one point, or one dock per robot
     (bounded on :func:`contract_docks`: each guard's distance from its nearest dock)."""
-    if np.ndim(depot):
-        dist, depot = contract_docks(dist, depot)
+    dist, depot = _one_depot(dist, depot)
     n = dist.shape[0]
-    far = float(2 * np.delete(dist[depot], depot).max(initial=0.0))
+    far = _farthest_bound(dist, depot)
     if n <= 2:
         return far, "farthest"
     if iters is None:
@@ -69,12 +58,22 @@ def lower_bound(dist: np.ndarray, depot, m: int, *, upper: float | None = None,
     return (hk, "held_karp") if hk > far else (far, "farthest")
 
 
+def _one_depot(dist: np.ndarray, depot) -> tuple[np.ndarray, int]:
+    """``(dist, depot)`` as given for one depot; for one dock per robot, :func:`contract_docks`."""
+    return contract_docks(dist, depot) if np.ndim(depot) else (dist, depot)
+
+
+def _farthest_bound(dist: np.ndarray, depot: int) -> float:
+    """Twice the farthest point from ``depot``: a robot must reach it and come back."""
+    return float(2 * np.delete(dist[depot], depot).max(initial=0.0))
+
+
 def _two_opt_on_cores(routes, dist, docks) -> list[list[int]]:
     """:func:`two_opt_routes` on one slice of ``routes`` per CPU core, from threads: the same
     tours (a tour's result depends on it alone); NumPy's large steps release the GIL
     (measured on 2 cores: 1.3x on 64 x 4 routes of 75 guards, 1.7x on 4 x 8 routes of 240).
     ``docks``: one point for every route, or one per route."""
-    docks = np.broadcast_to(np.asarray(docks, np.int64), (len(routes),))
+    docks = route_docks(docks, len(routes))
     workers = min(cpu_workers(), len(routes))
     if workers <= 1:
         return two_opt_routes(routes, dist, docks)
@@ -121,7 +120,7 @@ def solve_minmax(points, *, depot=0, m: int, seeds=1, distances=None,
         routes = _few_guards(guards, dist, docks)
         note = f"{len(guards)} guards for {m} robots: {m - len(guards)} robots stay at {_home(depot)}"
         best = _best([routes] * len(seeds), dist, docks, seeds)
-        bound = lower_bound(dist, depot, m, iters=0)[0] if guards else 0.0
+        bound = _farthest_bound(*_one_depot(dist, depot))
         return MinMaxResult(best, best, int(docks[0]), seeds, bound, note if m > len(guards) else "",
                             docks=tuple(docks.tolist()))
 
@@ -145,20 +144,20 @@ def solve_minmax(points, *, depot=0, m: int, seeds=1, distances=None,
         def finish(routes):
             return finish_routes(routes, dist, docks, ls, nearest, near_t, with_tidy=rf.tidy)
 
-        keys = [_key(r, dist, docks) for r in improved]
+        keys = [score(r, dist, docks) for r in improved]
         order = sorted(range(len(seeds)), key=lambda k: (keys[k][0], k))   # as _best: first min
         candidates = [(finish(improved[k]), "som") for k in order[:rf.polish_seeds]]
         if build:
             built = finish(route_first_routes(dist, depot, m, rf))
             rf_longest = float(route_lengths(built, dist, docks).max())
             candidates.append((built, "route_first"))
-        best_key = _key(final, dist, docks)
+        best_key = score(final, dist, docks)
         for routes, label in candidates:
             if sorted(g for r in routes for g in r) != guards:     # defensive: never lose a guard
                 log.warning("solve_minmax: %s routes do not visit every guard once: dropped", label)
                 continue
-            key = _key(routes, dist, docks)
-            if _better(key, best_key):
+            key = score(routes, dist, docks)
+            if better(key, best_key):
                 final, constructor, best_key = tuple(tuple(int(g) for g in r) for r in routes), label, key
         improved_set = RouteSet(tuple(tuple(int(g) for g in r) for r in final),
                                 route_lengths(final, dist, docks), improved_set.per_seed_longest,
