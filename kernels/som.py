@@ -217,10 +217,7 @@ class _Graph:
         offset = jax.random.randint(key, (), 0, n)
         q = jnp.arange(m)[:, None] * M + jnp.arange(M_pad)                 # (m, M_pad)
         target = by_angle[(q * n // (m * M) + offset) % n]
-        length = prob.dist[prob.depot, target]
-        t = jnp.where(length > 0, jnp.minimum(radius / _safe(length), 0.5), 0.0)
-        a = jnp.full((m, M_pad), prob.depot, jnp.int32)
-        return EdgeNeurons(a, target.astype(jnp.int32), t, length)
+        return _Graph.start_on_paths(prob, jnp.full((m, M_pad), prob.depot, jnp.int32), target, radius)
 
     @staticmethod
     def init_docks(key, prob: SOMProblem, m: int, M_pad: int, M, n, radius):
@@ -233,6 +230,11 @@ class _Graph:
         offset = jax.random.randint(key, (m, 1), 0, n)
         target = jnp.take_along_axis(by_angle, (jnp.arange(M_pad) * n // M + offset) % n, axis=1)
         a = jnp.broadcast_to(prob.docks[:, None], (m, M_pad)).astype(jnp.int32)
+        return _Graph.start_on_paths(prob, a, target, radius)
+
+    @staticmethod
+    def start_on_paths(prob: SOMProblem, a, target, radius):
+        """Neurons ``radius`` along the paths ``a -> target`` (at most half way)."""
         length = prob.dist[a, target]
         t = jnp.where(length > 0, jnp.minimum(radius / _safe(length), 0.5), 0.0)
         return EdgeNeurons(a, target.astype(jnp.int32), t, length)
