@@ -191,7 +191,7 @@ def _objective_lines(plan) -> list[str]:
     o = plan.objective
     return [f"objective  longest mission time at {o['speed_mps']:g} m/s, {o['dwell_s']:g} s per stop",
             f"longest    {plan.longest_s / 60:.2f} min   (paper SOM+2-opt {o['longest_paper_s'] / 60:.2f} min)",
-            f"total      {plan.total_m:.2f} m, {sum(r.time_s for r in plan.robots) / 60:.2f} robot-min",
+            f"total      {plan.total_m:.2f} m, {plan.total_s / 60:.2f} robot-min",
             f"lower bnd  {o['lower_bound_s'] / 60:.2f} min   gap {plan.gap:.1%}"]
 
 

@@ -82,7 +82,7 @@ def _objective(plan) -> dict:
     objective = dict(plan.objective)
     if objective.get("kind") == "time":
         objective["longest_s"] = _rounded(plan.longest_s)
-        objective["total_s"] = _rounded(sum(r.time_s for r in plan.robots))
+        objective["total_s"] = _rounded(plan.total_s)
         for key in ("lower_bound_s", "longest_paper_s"):
             objective[key] = _rounded(objective.get(key))
     return objective

@@ -116,8 +116,8 @@ def dock_points(ws: Workspace, robots: int) -> tuple[list[tuple[int, int]], tupl
     every robot starts at the depot)."""
     if ws.docks_rc is None:
         return [tuple(ws.depot_rc)], None
-    cells = list(dict.fromkeys(tuple(int(v) for v in rc) for rc in ws.docks_rc))
-    robot_dock = tuple(cells.index(tuple(int(v) for v in rc)) for rc in ws.docks_rc)
+    cells = list(dict.fromkeys(ws.docks_rc))
+    robot_dock = tuple(cells.index(rc) for rc in ws.docks_rc)
     if len(robot_dock) != robots:
         raise GridplanError(f"{len(robot_dock)} docks for {robots} robots")
     return cells, (None if len(cells) == 1 else robot_dock)
@@ -158,7 +158,7 @@ def place_guards(ws: Workspace, params: PlanParams, seed: int, planning: CoarseP
                                               coverage=params.coverage)
     t1 = time.perf_counter()
     docks_rc, robot_dock = dock_points(ws, params.robots)
-    docks_rc = np.asarray(docks_rc if robot_dock is not None else docks_rc[:1], np.int64).reshape(-1, 2)
+    docks_rc = np.asarray(docks_rc, np.int64).reshape(-1, 2)
     points_rc = np.vstack([docks_rc, placement.guards_rc])
     if planning is not None:
         dock_anchors, dock_ok = planning.anchors(docks_rc[1:])

@@ -95,6 +95,12 @@ class Plan:
         return None if None in times else max(times)
 
     @property
+    def total_s(self) -> float | None:
+        """The robots' mission times summed (seconds), or None without a speed."""
+        times = [r.time_s for r in self.robots]
+        return None if None in times else float(sum(times))
+
+    @property
     def longest(self) -> float:
         """The longest route in the objective's unit (``objective["unit"]``)."""
         return self.longest_s if self.objective["kind"] == "time" else self.longest_m

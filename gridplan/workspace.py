@@ -132,12 +132,11 @@ def make_workspace(grid: GridMap, depot_xy=None, robot_radius_m: float = 0.0, cl
             f"{grid.source}: the robot (radius {radius_m:g} m) fits nowhere: the widest free space is "
             f"{float(clearance_m.max()):.3g} m from a wall"
         )
-    several = depot_xy is not None and np.ndim(depot_xy) == 2 and len(depot_xy) > 1
-    docks_xy = tuple(depot_xy) if several else None
-    if several:
-        depot_xy = docks_xy[0]
-    elif depot_xy is not None and np.ndim(depot_xy) == 2:
+    docks_xy = None                       # one (x, y) per robot: the first is the depot
+    if depot_xy is not None and np.ndim(depot_xy) == 2:
+        docks_xy = tuple(depot_xy) if len(depot_xy) > 1 else None
         depot_xy = depot_xy[0]
+    several = docks_xy is not None
     if depot_xy is None:
         depot_rc = _default_depot(fits, clearance_m)
     else:
