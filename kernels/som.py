@@ -154,10 +154,11 @@ def _shift(nr):
     return jax.tree.map(lambda z: jnp.roll(z, -1, axis=-1), nr)
 
 
-def _ring_length(space, prob, ring, M, dock):
+def _ring_length(space, prob, ring, M, dock, ends=None):
     """Length dock -> ring[..., 0] -> ... -> ring[..., M-1] -> dock (the first M slots);
-    ``dock``: a scalar, or one per ring of ``ring``'s leading axis."""
-    inner = space.between(prob, ring, _shift(ring))
+    ``dock``: a scalar, or one per ring of ``ring``'s leading axis; ``ends``: the links' end
+    point distances, :meth:`_Graph.link_ends` of ``(ring, _shift(ring))`` (graph mode)."""
+    inner = space.between(prob, ring, _shift(ring), ends)
     slots = jnp.arange(inner.shape[-1])
     inner = jnp.where(slots < M - 1, inner, 0.0).sum(-1)
     first = jax.tree.map(lambda z: z[..., 0], ring)
@@ -196,7 +197,15 @@ class _Euclidean:
         return PointNeurons(nr.x + frac * dx, nr.y + frac * dy)
 
     @staticmethod
-    def between(prob, p, q):
+    def link_ends(prob, p, q):
+        return None
+
+    @staticmethod
+    def relink_ends(prob, old_p, old_q, ends, p, q, x):
+        return None
+
+    @staticmethod
+    def between(prob, p, q, ends=None):
         return jnp.sqrt((q.x - p.x) ** 2 + (q.y - p.y) ** 2)
 
 
@@ -273,13 +282,36 @@ class _Graph:
         )
 
     @staticmethod
-    def between(prob, p: EdgeNeurons, q: EdgeNeurons):
-        ends_p = ((p.a, p.t * p.length), (p.b, (1 - p.t) * p.length))
-        ends_q = ((q.a, q.t * q.length), (q.b, (1 - q.t) * q.length))
+    def link_ends(prob, p: EdgeNeurons, q: EdgeNeurons):
+        """``(D[p.a, q.a], D[p.a, q.b], D[p.b, q.a], D[p.b, q.b])``: what :meth:`between` reads
+        of the distance matrix (random 2-D gathers: the SOM's costliest reads, so a ring's are
+        kept between presentations and renewed by :meth:`relink_ends`)."""
+        return tuple(prob.dist[ep, eq] for ep in (p.a, p.b) for eq in (q.a, q.b))
+
+    @staticmethod
+    def relink_ends(prob, old_p: EdgeNeurons, old_q: EdgeNeurons, ends, p: EdgeNeurons,
+                    q: EdgeNeurons, x):
+        """:meth:`link_ends` of ``(p, q)`` from ``ends``, those of ``(old_p, old_q)``, after a move
+        toward ``x``: each end point of a moved neuron is an old one or ``x`` (:meth:`move`), so
+        the values come from ``ends`` or from the rows of ``x`` (contiguous); the same numbers."""
+        from_x, to_x = prob.dist[x], prob.dist_to[x]
+        aa, ab, ba, bb = ends
+
+        def one(u, v):
+            kept = jnp.where(u == old_p.a, jnp.where(v == old_q.a, aa, ab),
+                             jnp.where(v == old_q.a, ba, bb))
+            return jnp.where(u == x, from_x[v], jnp.where(v == x, to_x[u], kept))
+        return tuple(one(u, v) for u in (p.a, p.b) for v in (q.a, q.b))
+
+    @staticmethod
+    def between(prob, p: EdgeNeurons, q: EdgeNeurons, ends=None):
+        ends = _Graph.link_ends(prob, p, q) if ends is None else ends
+        off_p = (p.t * p.length, (1 - p.t) * p.length)
+        off_q = (q.t * q.length, (1 - q.t) * q.length)
         best = jnp.full(p.t.shape, jnp.inf, p.t.dtype)
-        for ep, op in ends_p:
-            for eq, oq in ends_q:
-                best = jnp.minimum(best, op + prob.dist[ep, eq] + oq)
+        for i, op in enumerate(off_p):
+            for j, oq in enumerate(off_q):
+                best = jnp.minimum(best, op + ends[2 * i + j] + oq)
         same = (p.a == q.a) & (p.b == q.b)
         flipped = (p.a == q.b) & (p.b == q.a)
         best = jnp.where(same, jnp.minimum(best, jnp.abs(p.t - q.t) * p.length), best)
@@ -312,11 +344,10 @@ def som_winners(key: jax.Array, prob: SOMProblem, *, m: int, params: SOMParams, 
     gain0 = _table([params.initial_gain(k) for k in range(n_pad + 1)], np.float32)[n]
     slots = jnp.arange(M_pad)
     rings = jnp.arange(m)
-    flat_index = rings[:, None] * M_pad + slots
     padded_neuron = jnp.broadcast_to(slots >= M, (m, M_pad))
 
     def present(i, carry):
-        neurons, length, inhibited, sequence, gain, order, ring_order, ring_rank = carry
+        neurons, ends, length, inhibited, sequence, gain, order, ring_order, ring_rank = carry
         x = prob.guards[order[i]]
         weight = (length / jnp.maximum(jnp.mean(length), 1e-30)) ** params.weight_power
         score = jnp.where(inhibited, jnp.inf, weight[:, None] * space.dist_to(prob, neurons, x))
@@ -332,17 +363,21 @@ def som_winners(key: jax.Array, prob: SOMProblem, *, m: int, params: SOMParams, 
         delta = jnp.minimum(diff, M - diff)
         # only ring r moves: its row is gathered, moved and written back (the other rings are
         # not touched by the move's arithmetic)
-        old = jax.tree.map(lambda z: z[r], neurons)
+        old, old_ends = jax.tree.map(lambda z: z[r], (neurons, ends))
         moving = (delta <= reach) & (slots < M)
         frac = jnp.where(moving, params.mu * jnp.exp(-(delta**2) / gain**2), 0.0)
         moved = space.move(prob, old, x, frac, space.toward(prob, old, x))
         ring = jax.tree.map(lambda new, o: jnp.where(moving, new, o), moved, old)
-        neurons = jax.tree.map(lambda z, row: jnp.where(rings[:, None] == r, row, z), neurons, ring)
+        ring_ends = space.relink_ends(prob, old, _shift(old), old_ends, ring, _shift(ring), x)
+        # row r written back in place (a scatter under vmap: ~2x cheaper than a masked select
+        # over every ring)
+        neurons, ends = jax.tree.map(lambda z, row: z.at[r].set(row), (neurons, ends),
+                                     (ring, ring_ends))
         dock = prob.depot if prob.docks.shape[0] == 1 else prob.docks[r]
-        length = jnp.where(rings == r, _ring_length(space, prob, ring, M, dock), length)
+        length = jnp.where(rings == r, _ring_length(space, prob, ring, M, dock, ring_ends), length)
         win = r * M_pad + j
         sequence = jax.lax.dynamic_update_index_in_dim(sequence, win, i, 0)
-        return (neurons, length, inhibited | (flat_index == win), sequence, gain, order,
+        return (neurons, ends, length, inhibited.at[r, j].set(True), sequence, gain, order,
                 ring_order, ring_rank)
 
     def epoch(s: _State) -> _State:
@@ -352,9 +387,10 @@ def som_winners(key: jax.Array, prob: SOMProblem, *, m: int, params: SOMParams, 
         order = jnp.argsort(words, stable=True)          # the real guards first
         ring_order = jax.random.permutation(k_rings, m)
         ring_rank = jnp.argsort(ring_order)
-        carry = (s.neurons, s.ring_length, padded_neuron, s.sequence, s.gain, order, ring_order,
-                 ring_rank)
-        neurons, length, _, sequence, *_ = jax.lax.fori_loop(0, n, present, carry)
+        ends = space.link_ends(prob, s.neurons, _shift(s.neurons))
+        carry = (s.neurons, ends, s.ring_length, padded_neuron, s.sequence, s.gain, order,
+                 ring_order, ring_rank)
+        neurons, _, length, _, sequence, *_ = jax.lax.fori_loop(0, n, present, carry)
         winner = s.winner.at[order].set(sequence)
         won = jax.tree.map(lambda z: z.reshape(-1)[winner], neurons)
         gap = jnp.where(jnp.arange(n_pad) < n, space.dist_to(prob, won, prob.guards), 0.0)
