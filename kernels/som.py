@@ -62,8 +62,8 @@ class SOMProblem(NamedTuple):
     """
 
     xy: jax.Array        # (N, 2) coordinates: the Euclidean space; start directions in graph mode
-    dist: jax.Array      # (N, N) shortest-path lengths (graph mode; Euclidean in euclidean mode)
-    dist_to: jax.Array   # (N, N) ``dist.T``: row ``x`` holds every point's distance to ``x``
+    dist: jax.Array      # (N, N) symmetric shortest-path lengths (graph mode; Euclidean in
+                         # euclidean mode): row ``x`` holds every point's distance to ``x``
     guards: jax.Array    # (n_pad,) int32 point indices of the guards (every point but the docks)
     depot: jax.Array     # () int32: the depot, or the first dock
     docks: jax.Array     # (1,) int32 one depot shared by every ring, or (m,) ring r's own dock
@@ -100,7 +100,8 @@ class _State(NamedTuple):
 
 def make_problem(xy, dist, *, depot, stop_distance=None, stop_fraction: float = 1e-3,
                  pad_to: int | None = None) -> SOMProblem:
-    """Pack validated host arrays into a :class:`SOMProblem` (float32). ``dist=None``: Euclidean.
+    """Pack validated host arrays into a :class:`SOMProblem` (float32). ``dist=None``: Euclidean;
+    a matrix must be symmetric (``solve_minmax`` checks it).
 
     ``depot``: one point index (every ring passes through it), or one dock per ring (a
     sequence of ``m``; the docks are no guards). ``pad_to``: pad to this many guards (at least
@@ -131,8 +132,7 @@ def make_problem(xy, dist, *, depot, stop_distance=None, stop_fraction: float = 
     guards[:n] = np.flatnonzero(~is_dock)
     scale = max(float(np.float32(dist_p[docks].max())), 1e-12)
     stop = stop_fraction * np.float32(scale) if stop_distance is None else stop_distance
-    return SOMProblem(jnp.asarray(xy_p), jnp.asarray(dist_p), jnp.asarray(np.ascontiguousarray(dist_p.T)),
-                      jnp.asarray(guards), jnp.int32(depot), jnp.asarray(docks),
+    return SOMProblem(jnp.asarray(xy_p), jnp.asarray(dist_p), jnp.asarray(guards), jnp.int32(depot), jnp.asarray(docks),
                       jnp.float32(scale), jnp.float32(stop), jnp.int32(n))
 
 
@@ -250,8 +250,8 @@ class _Graph:
 
     @staticmethod
     def toward(prob, nr, x):
-        if jnp.ndim(x) == 0:      # one point: a contiguous row, not a strided column of dist
-            to_x = prob.dist_to[x]
+        if jnp.ndim(x) == 0:      # one point: a contiguous row (dist is symmetric)
+            to_x = prob.dist[x]
             d_ax, d_bx = to_x[nr.a], to_x[nr.b]
         else:                     # one point per neuron
             d_ax, d_bx = prob.dist[nr.a, x], prob.dist[nr.b, x]
@@ -293,8 +293,8 @@ class _Graph:
                     q: EdgeNeurons, x):
         """:meth:`link_ends` of ``(p, q)`` from ``ends``, those of ``(old_p, old_q)``, after a move
         toward ``x``: each end point of a moved neuron is an old one or ``x`` (:meth:`move`), so
-        the values come from ``ends`` or from the rows of ``x`` (contiguous); the same numbers."""
-        from_x, to_x = prob.dist[x], prob.dist_to[x]
+        the values come from ``ends`` or from the row of ``x`` (contiguous); the same numbers."""
+        from_x = to_x = prob.dist[x]        # dist is symmetric
         aa, ab, ba, bb = ends
 
         def one(u, v):
