@@ -20,9 +20,12 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from gridplan.kernels.two_opt import two_opt_tour_compiled
+from gridplan.kernels.two_opt import MAX_STEPS, two_opt_tour_compiled
 
 _JIT = dict(cache=True, nogil=True)
+# "none yet" typed int64: a literal -1 in the best-move variables would compile extra copies of
+# the helpers they are passed to
+_NONE = np.int64(-1)
 
 
 @nb.njit(**_JIT)
@@ -117,7 +120,7 @@ def minmax_ls(R, size, dist, docks, nearest, relocate, exchange, max_moves, tol)
         depot = docks[r]
         inf = np.inf
         # relocation
-        rv, rp, rs, rq = inf, -1, -1, -1
+        rv, rp, rs, rq = inf, _NONE, _NONE, _NONE
         if relocate:
             for p in range(P):
                 g = R[r, p]
@@ -144,10 +147,10 @@ def minmax_ls(R, size, dist, docks, nearest, relocate, exchange, max_moves, tol)
                         dock = docks[s]
                         cost = dist[dock, g] + dist[g, dock] - dist[dock, dock]
                         worse = max(left, lengths[s] + cost)
-                        if _lex_less(worse, s, p, 0, rv, rs, rp, rq):
-                            rv, rs, rp, rq = worse, s, p, 0
+                        if _lex_less(worse, s, p, size[s], rv, rs, rp, rq):   # place 0, as int64
+                            rv, rs, rp, rq = worse, s, p, size[s]
         # exchange
-        ev, ep, es, eq = inf, -1, -1, -1
+        ev, ep, es, eq = inf, _NONE, _NONE, _NONE
         if exchange:
             for p in range(P):
                 g = R[r, p]
@@ -199,7 +202,7 @@ def minmax_ls(R, size, dist, docks, nearest, relocate, exchange, max_moves, tol)
                 c = p if which == 0 else q
                 redo = _improves_at(buf, k, c, dist, tol) or _improves_at(buf, k, c + 1, dist, tol)
             if redo:
-                two_opt_tour_compiled(buf[:k + 2], k, dist, 1e-9, 100_000)
+                two_opt_tour_compiled(buf[:k + 2], k, dist, 1e-9, MAX_STEPS)
                 for i in range(k):
                     R[t, i] = buf[i + 1]
         for which in range(2):

@@ -82,6 +82,11 @@ TOURS_PER_BATCH = 32
 routes of 300 points: 0.86 s CPU in batches of 32 against 1.85 s all at once)."""
 
 
+MAX_STEPS = np.int64(100_000)
+"""Best-improvement steps at most per tour in :func:`two_opt_tour_compiled` (an int64: numba
+compiles a separate copy for a literal int argument)."""
+
+
 @nb.njit(cache=True, nogil=True)
 def two_opt_tour_compiled(t, size, dist, tol, max_steps):
     """Best-improvement 2-opt of one tour ``t`` (depot, ``size`` guards, depot) in place: every
@@ -135,7 +140,7 @@ def two_opt_routes(routes, dist: np.ndarray, depot, *, tol: float = 1e-9) -> lis
         t = np.empty(len(r) + 2, np.int64)
         t[0] = t[-1] = dock
         t[1:-1] = r
-        two_opt_tour_compiled(t, len(r), D, float(tol), 100_000)
+        two_opt_tour_compiled(t, len(r), D, float(tol), MAX_STEPS)
         out.append(t[1:-1].tolist())
     return out
 

@@ -49,7 +49,9 @@ def _search(cspace: np.ndarray, p, guards_rc: np.ndarray, radius_px: int):
     pr, pc = p
     r0, r1 = max(pr - radius_px, 0), min(pr + radius_px + 1, H)
     c0, c1 = max(pc - radius_px, 0), min(pc + radius_px + 1, W)
-    local = cspace[r0:r1, c0:c1]
+    # a C-ordered, writable copy: the array type grow_window and certify pass, so numba compiles
+    # segment_free once
+    local = cspace[r0:r1, c0:c1].copy()
     g = np.asarray(guards_rc, dtype=np.int64) - (r0, c0)
     inside = (g[:, 0] >= 0) & (g[:, 0] < r1 - r0) & (g[:, 1] >= 0) & (g[:, 1] < c1 - c0)
     g = g[inside]
