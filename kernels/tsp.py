@@ -56,10 +56,15 @@ def neighbours(dist: np.ndarray, k: int) -> np.ndarray:
 
 # --- tour primitives: tour[pos[c]] == c, a cycle ------------------------------------------------
 @nb.njit(**_JIT)
-def _reverse(tour, pos, i, j):
-    """Reverse tour positions i..j (cyclic, i to j forward), or the complement if shorter
-    (the same cycle)."""
+def _two_opt_edges(tour, pos, x1, y1, x2, y2):
+    """Remove edges {x1, y1}, {x2, y2}, add {x1, x2}, {y1, y2} (a valid 2-opt pair): reverse
+    tour positions i..j (cyclic, i to j forward), or the complement if shorter (the same
+    cycle)."""
     N = tour.shape[0]
+    if tour[(pos[x1] + 1) % N] == y1:     # x1 -> y1 ... x2 -> y2: reverse y1 .. x2
+        i, j = pos[y1], pos[x2]
+    else:                                 # y1 -> x1 ... y2 -> x2: reverse x1 .. y2
+        i, j = pos[x1], pos[y2]
     inner = (j - i) % N + 1
     if 2 * inner > N:            # reverse the complement j+1 .. i-1 instead
         i, j = (j + 1) % N, (i - 1) % N
@@ -70,16 +75,6 @@ def _reverse(tour, pos, i, j):
         pos[b], pos[a] = i, j
         i = (i + 1) % N
         j = (j - 1) % N
-
-
-@nb.njit(**_JIT)
-def _two_opt_edges(tour, pos, x1, y1, x2, y2):
-    """Remove edges {x1, y1}, {x2, y2}, add {x1, x2}, {y1, y2} (a valid 2-opt pair)."""
-    N = tour.shape[0]
-    if tour[(pos[x1] + 1) % N] == y1:     # x1 -> y1 ... x2 -> y2: reverse y1 .. x2
-        _reverse(tour, pos, pos[y1], pos[x2])
-    else:                                 # y1 -> x1 ... y2 -> x2: reverse x1 .. y2
-        _reverse(tour, pos, pos[x1], pos[y2])
 
 
 @nb.njit(**_JIT)
@@ -214,21 +209,13 @@ def _tour_length(tour, D):
 
 
 @nb.njit(**_JIT)
-def _greedy_edges(D, nb_):
-    """Greedy-edge tour from the candidate edges (nearest neighbours), completed by joining
-    fragment ends nearest-first."""
+def _greedy_edges(D, nb_, order):
+    """Greedy-edge tour from the candidate edges (nearest neighbours; edge ``i * K + q`` joins
+    ``i`` and ``nb_[i, q]``, taken in ``order``), completed by joining fragment ends
+    nearest-first."""
     N = D.shape[0]
     K = nb_.shape[1]
     M = N * K
-    w = np.empty(M)
-    ea = np.empty(M, np.int64)
-    eb = np.empty(M, np.int64)
-    for i in range(N):
-        for q in range(K):
-            w[i * K + q] = D[i, nb_[i, q]]
-            ea[i * K + q] = i
-            eb[i * K + q] = nb_[i, q]
-    order = np.argsort(w, kind="mergesort")
     deg = np.zeros(N, np.int64)
     adj = np.full((N, 2), -1, np.int64)
     parent = np.arange(N)
@@ -241,7 +228,8 @@ def _greedy_edges(D, nb_):
 
     edges = 0
     for t in range(M):
-        i, j = ea[order[t]], eb[order[t]]
+        i = order[t] // K
+        j = nb_[i, order[t] % K]
         if deg[i] >= 2 or deg[j] >= 2:
             continue
         ri, rj = find(i), find(j)
@@ -285,7 +273,9 @@ def _greedy_edges(D, nb_):
 
 
 @nb.njit(**_JIT)
-def _ils(D, nb_, tour, seed, kicks, window, eps):
+def _ils(D, nb_, tour, seed, kicks, window, eps, fixed):
+    """2-opt + Or-opt of ``tour`` in place, then ``kicks`` kicks (each kept if the tour gets
+    shorter); ``fixed``: a point Or-opt leaves in place (-1: none)."""
     N = tour.shape[0]
     pos = np.empty(N, np.int64)
     for i in range(N):
@@ -295,7 +285,7 @@ def _ils(D, nb_, tour, seed, kicks, window, eps):
     ht = np.zeros(2, np.int64)
     for c in range(N):
         _push(queue, inq, ht, tour[c])
-    _local_search(tour, pos, D, nb_, queue, inq, ht, -1, eps)
+    _local_search(tour, pos, D, nb_, queue, inq, ht, fixed, eps)
     if N < 8:
         return tour
     length = _tour_length(tour, D)
@@ -316,7 +306,8 @@ def _ils(D, nb_, tour, seed, kicks, window, eps):
         c1 = tour[(i + lb + lc - 1) % N]
         d_ = tour[(i + lb + lc) % N]
         delta = (D[a_, c0] + D[c1, b0] + D[b1, d_]) - (D[a_, b0] + D[b1, c0] + D[c1, d_])
-        saved[:] = tour
+        for t in range(N):        # loops, not slice copies: those compile numba's shape-error
+            saved[t] = tour[t]    # message (~3 s of the first run)
         buf = np.empty(lb + lc, np.int64)
         for t in range(lc):
             buf[t] = tour[(i + lb + t) % N]
@@ -328,12 +319,12 @@ def _ils(D, nb_, tour, seed, kicks, window, eps):
             pos[buf[t]] = p_
         for z in (a_, b0, b1, c0, c1, d_):
             _push(queue, inq, ht, z)
-        gain = _local_search(tour, pos, D, nb_, queue, inq, ht, -1, eps)
+        gain = _local_search(tour, pos, D, nb_, queue, inq, ht, fixed, eps)
         if delta - gain < -eps:
             length += delta - gain
         else:                              # not better: undo
-            tour[:] = saved
             for t in range(N):
+                tour[t] = saved[t]
                 pos[tour[t]] = t
     return tour
 
@@ -346,30 +337,14 @@ def tsp_tour(dist: np.ndarray, nbrs: np.ndarray, *, seed: int = 0, kicks: int = 
     nbrs = np.ascontiguousarray(nbrs, np.int64)
     if D.shape[0] <= 3:
         return np.arange(D.shape[0], dtype=np.int64)
-    tour = _greedy_edges(D, nbrs)
-    return _ils(D, nbrs, tour, int(seed), int(kicks), int(window), float(eps))
+    # the candidate edges shortest first, ties by index (a stable sort, here rather than in
+    # numba: compiling numba's merge sort took ~2.5 s of the first run)
+    order = np.argsort(np.take_along_axis(D, nbrs, axis=1).ravel(), kind="stable")
+    tour = _greedy_edges(D, nbrs, order)
+    return _ils(D, nbrs, tour, int(seed), int(kicks), int(window), float(eps), -1)
 
 
 # --- routes --------------------------------------------------------------------------------------
-@nb.njit(**_JIT)
-def _improve_closed(tour, D, nb_, fixed, eps):
-    N = tour.shape[0]
-    pos = np.empty(D.shape[0], np.int64)
-    for i in range(N):
-        pos[tour[i]] = i
-    queue = np.empty(N, np.int64)
-    inq = np.zeros(D.shape[0], np.bool_)
-    ht = np.zeros(2, np.int64)
-    for c in range(N):
-        _push(queue, inq, ht, tour[c])
-    return _local_search_sub(tour, pos, D, nb_, queue, inq, ht, fixed, eps)
-
-
-@nb.njit(**_JIT)
-def _local_search_sub(tour, pos, D, nb_, queue, inq, ht, fixed, eps):
-    return _local_search(tour, pos, D, nb_, queue, inq, ht, fixed, eps)
-
-
 def improve_route(route, dist: np.ndarray, depot: int, *, eps: float = 1e-9) -> list[int]:
     """2-opt + Or-opt one route (guards, depot excluded); never longer. The local neighbour
     lists are the route's own points (all of them up to 24, else the 16 nearest)."""
@@ -381,7 +356,7 @@ def improve_route(route, dist: np.ndarray, depot: int, *, eps: float = 1e-9) -> 
     sub = np.ascontiguousarray(dist[np.ix_(pts, pts)], np.float64)
     nb_ = neighbours(sub, min(len(pts) - 1, 16 if len(pts) > 24 else len(pts) - 1))
     tour = np.arange(len(pts), dtype=np.int64)
-    _improve_closed(tour, sub, nb_, 0, eps)
+    _ils(sub, nb_, tour, 0, 0, 1, float(eps), 0)      # no kicks; the depot (point 0) stays put
     at = int(np.flatnonzero(tour == 0)[0])
     tour = np.roll(tour, -at)[1:]
     out = pts[tour]
@@ -481,6 +456,67 @@ def split_tour(tour, dist: np.ndarray, depot: int, m: int, *, rel_tol: float = 1
 
 # --- lower bound ---------------------------------------------------------------------------------
 @nb.njit(**_JIT)
+def _lt(x, y):
+    return x < y or (np.isnan(y) and not np.isnan(x))    # numba's float order: NaN last
+
+
+@nb.njit(**_JIT)
+def _argsort(a):
+    """``np.argsort(a)`` of a float array as numba compiles it (its quicksort: median of three,
+    insertion sort below 15 items, the larger part stacked), written out: the same order, ties
+    included, in two functions where numba compiles seven (~1.5 s less compilation)."""
+    n = a.shape[0]
+    R = np.arange(n)
+    stack = np.empty((100, 2), np.int64)
+    stack[0, 0], stack[0, 1] = 0, n - 1
+    top = 1 if n >= 2 else 0
+    while top > 0:
+        top -= 1
+        low, high = stack[top, 0], stack[top, 1]
+        while high - low >= 15:
+            mid = (low + high) >> 1                      # partition around a median of three
+            if _lt(a[R[mid]], a[R[low]]):
+                R[low], R[mid] = R[mid], R[low]
+            if _lt(a[R[high]], a[R[mid]]):
+                R[high], R[mid] = R[mid], R[high]
+            if _lt(a[R[mid]], a[R[low]]):
+                R[low], R[mid] = R[mid], R[low]
+            pivot = a[R[mid]]
+            R[high], R[mid] = R[mid], R[high]
+            i, j = low, high - 1
+            while True:
+                while i < high and _lt(a[R[i]], pivot):
+                    i += 1
+                while j >= low and _lt(pivot, a[R[j]]):
+                    j -= 1
+                if i >= j:
+                    break
+                R[i], R[j] = R[j], R[i]
+                i += 1
+                j -= 1
+            R[i], R[high] = R[high], R[i]
+            if high - i > i - low:
+                if high > i:
+                    stack[top, 0], stack[top, 1] = i + 1, high
+                    top += 1
+                high = i - 1
+            else:
+                if i > low:
+                    stack[top, 0], stack[top, 1] = low, i - 1
+                    top += 1
+                low = i + 1
+        for i in range(low + 1, high + 1):               # insertion sort of low..high
+            k = R[i]
+            v = a[k]
+            j = i
+            while j > low and _lt(v, a[R[j - 1]]):
+                R[j] = R[j - 1]
+                j -= 1
+            R[j] = k
+    return R
+
+
+@nb.njit(**_JIT)
 def _bound_at(D, G, depot, m, pi, deg, guards):
     """``min_k B_k(pi) / k`` and the degrees (subgradient + 2) at the minimising k."""
     n = guards.shape[0]
@@ -518,11 +554,11 @@ def _bound_at(D, G, depot, m, pi, deg, guards):
     mst = 0.0
     for e in range(cnt):
         mst += ew[e]
-    desc = np.argsort(-ew[:cnt])
+    desc = _argsort(-ew[:cnt])
     dep = np.empty(n)
     for i in range(n):
         dep[i] = D[depot, guards[i]] + pi[i]
-    asc = np.argsort(dep)
+    asc = _argsort(dep)
     spi = 0.0
     for i in range(n):
         spi += pi[i]

@@ -73,6 +73,19 @@ def test_improve_route_never_longer():
         assert route_length(out, d, 0) <= route_length(r, d, 0) + 1e-9
 
 
+def test_argsort_orders_as_numbas_argsort():
+    """The bound's argsort is numba's quicksort written out: the same permutation, ties and NaN
+    included (which point takes a tied depot end changes the subgradient)."""
+    import numba
+
+    reference = numba.njit(lambda a: np.argsort(a))
+    rng = np.random.default_rng(0)
+    for n in (0, 1, 2, 15, 16, 17, 40, 300):
+        for a in (rng.integers(0, 4, n).astype(float), rng.random(n), np.arange(n, dtype=float)[::-1].copy(),
+                  np.where(rng.random(n) < 0.1, np.nan, rng.integers(0, 9, n).astype(float))):
+            assert np.array_equal(tsp._argsort(a), reference(a))
+
+
 def test_lower_bound_below_brute_force_optimum():
     from test_solve_minmax import _brute_force_minmax  # tests/ is on sys.path (rootdir conftest, no package)
     for seed in range(3):
