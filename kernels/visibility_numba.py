@@ -110,13 +110,12 @@ def _transpose64(x):
 
 
 @nb.njit(**_JIT)
-def _gather(bits, r0, c0, vps, S, out):
-    """out (n_words, S, S): bit b of out[b // 64, i, j] = cell (vps[b] - (r0, c0) + (i, j)) of the
-    row-packed bitmap ``bits`` (``row_bits``); every window must lie inside its rows and
-    columns. 64 x 64 bit transposes of row chunks, one per (word, window row, 64 columns)."""
+def _gather(flat, stride, r0, c0, vps, S, out):
+    """out (n_words, S * S): bit b of out[b // 64, i * S + j] = cell (vps[b] - (r0, c0) + (i, j))
+    of the row-packed bitmap ``flat`` (``row_bits``, flattened: ``stride`` words a row); every
+    window must lie inside its rows and columns. 64 x 64 bit transposes of row chunks, one per
+    (word, window row, 64 columns)."""
     n = vps.shape[0]
-    stride = bits.shape[1]
-    flat = bits.ravel()
     x = np.empty(64, dtype=np.uint64)
     base = np.empty(64, dtype=np.int64)
     col = np.empty(64, dtype=np.int64)
@@ -128,7 +127,7 @@ def _gather(bits, r0, c0, vps, S, out):
             col[b] = vps[lo + b, 1] - c0
         for b in range(m, 64):
             x[b] = 0
-        dst = out[w].ravel()
+        dst = out[w]
         for i in range(S):
             for q in range(0, S, 64):
                 any_set = np.uint64(0)
@@ -188,13 +187,14 @@ def _popcount64(v):
 
 @nb.njit(**_JIT)
 def _popcounts(words, masked, n):
-    """Per batch element b < n: the number of cells whose bit b is set in words & masked.
-    Blocks of 64 cells are transposed (bit b of cell word c -> bit c of word b) and counted."""
+    """Per batch element b < n: the number of cells whose bit b is set in words & masked (both
+    (n_words, cells)). Blocks of 64 cells are transposed (bit b of cell word c -> bit c of word
+    b) and counted."""
     counts = np.zeros(n, dtype=np.int64)
     x = np.empty(64, dtype=np.uint64)
     for w in range(words.shape[0]):
-        a = words[w].ravel()
-        m = masked[w].ravel()
+        a = words[w]
+        m = masked[w]
         size = a.shape[0]
         lo = 64 * w
         top = min(64, n - lo)
@@ -245,9 +245,9 @@ def visible_words(free_bits: np.ndarray, viewpoints_rc: np.ndarray, tables: Numb
     map cell (r, c) starts at padded cell (r, c)."""
     R = tables.radius_px
     S = 2 * R + 1
-    free_words = np.empty_like(out)
-    _gather(free_bits, 0, 0, viewpoints_rc, S, free_words)
-    _rays(free_words.reshape(len(out), S * S), tables.ray_lo, tables.ray_hi, tables.cells, tables.bracket_lo,
+    free_words = np.empty((len(out), S * S), dtype=np.uint64)
+    _gather(free_bits.ravel(), free_bits.shape[1], 0, 0, viewpoints_rc, S, free_words)
+    _rays(free_words, tables.ray_lo, tables.ray_hi, tables.cells, tables.bracket_lo,
           tables.bracket_hi, R, out.reshape(len(out), S * S))
 
 
@@ -266,6 +266,8 @@ def gains(free_bits, viewpoints_rc, tables: NumbaTables, mask_bits, mask_origin=
     is padded cell ``mask_origin`` and which holds every viewpoint's window."""
     vps = np.ascontiguousarray(viewpoints_rc, dtype=np.int64).reshape(-1, 2)
     out = windows(free_bits, vps, tables)
-    masked = np.empty_like(out)
-    _gather(mask_bits, int(mask_origin[0]), int(mask_origin[1]), vps, out.shape[1], masked)
-    return _popcounts(out, masked, len(vps)), out
+    cells = out.shape[1] * out.shape[2]
+    masked = np.empty((len(out), cells), dtype=np.uint64)
+    _gather(mask_bits.ravel(), mask_bits.shape[1], int(mask_origin[0]), int(mask_origin[1]), vps, out.shape[1],
+            masked)
+    return _popcounts(out.reshape(len(out), cells), masked, len(vps)), out
