@@ -14,11 +14,14 @@ with stamps around the planner and the outputs), split into:
 ``cold``: a fresh, empty compile cache folder (``GRIDPLAN_CACHE_DIR``; a user's first run;
 numba's own cache stays warm); ``warm``: the same folder again. ``api``: a process running
 ``gridplan.plan(...)`` then ``Plan.save`` with the warm cache (the library user's second run).
+``first`` (``--first``): numba's kernel cache empty too (a fresh ``NUMBA_CACHE_DIR``; the first run
+after an install: numba compiles every kernel, in ``plan``, not ``compile``).
 Each figure is the median of ``--repeats`` runs; the targets of issue 18 are printed beside them.
 ``--second`` also times a second ``gridplan.plan`` in one process (issue 5).
 
     python bench/plan.py                              # map A
     python bench/plan.py --cases A houseexpo --repeats 3 --write
+    python bench/plan.py --cases houseexpo --first
 """
 from __future__ import annotations
 
@@ -108,9 +111,10 @@ def _cli_args(case: dict, out: str) -> list[str]:
     return args + (["--resolution", str(case["resolution"])] if case["resolution"] else [])
 
 
-def run_process(case: dict, cache_dir: str, api: bool = False) -> dict:
-    """One fresh process; its wall seconds split into start-up, compile, plan, outputs, exit."""
-    env = dict(os.environ, GRIDPLAN_CACHE_DIR=cache_dir)
+def run_process(case: dict, cache_dir: str, api: bool = False, numba_dir: str | None = None) -> dict:
+    """One fresh process; its wall seconds split into start-up, compile, plan, outputs, exit.
+    ``numba_dir``: numba's cache folder (default: its own, beside the kernels)."""
+    env = dict(os.environ, GRIDPLAN_CACHE_DIR=cache_dir, **({"NUMBA_CACHE_DIR": numba_dir} if numba_dir else {}))
     env.pop("GRIDPLAN_COMPILE_CACHE", None)
     with tempfile.TemporaryDirectory() as out, tempfile.NamedTemporaryFile(suffix=".json") as stamps_file:
         if api:
@@ -144,6 +148,7 @@ def main(argv=None) -> None:
     ap.add_argument("--cases", nargs="+", default=["A"], choices=sorted(CASES))
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--second", action="store_true", help="also time a second plan in one process")
+    ap.add_argument("--first", action="store_true", help="also time first runs (numba's cache empty too)")
     add_write_flag(ap)
     a = ap.parse_args(argv)
     out = Capture(a.write)
@@ -151,8 +156,11 @@ def main(argv=None) -> None:
     rows, notes = [], []
     for name in a.cases:
         case = _case(name)
-        kinds = {"cold": [], "warm": [], "api": []}
+        kinds = {"first": [], "cold": [], "warm": [], "api": []}
         with tempfile.TemporaryDirectory() as caches:
+            for k in range(a.repeats if a.first else 0):  # each: its own empty JAX and numba caches
+                kinds["first"].append(run_process(case, str(Path(caches) / f"first{k}"),
+                                                  numba_dir=str(Path(caches) / f"numba{k}")))
             for k in range(a.repeats):                   # each cold run: its own empty cache
                 kinds["cold"].append(run_process(case, str(Path(caches) / f"cold{k}")))
             warm_dir = str(Path(caches) / "cold0")       # filled by the first cold run
@@ -160,8 +168,11 @@ def main(argv=None) -> None:
                 kinds["warm"].append(run_process(case, warm_dir))
                 kinds["api"].append(run_process(case, warm_dir, api=True))
         for kind, runs in kinds.items():
+            if not runs:
+                continue
             med = {c: statistics.median(r[c] for r in runs) for c in COLUMNS}
-            target = {"cold": case["cold_target"], "warm": case["warm_target"]}.get(kind)
+            target = {"first": case["cold_target"], "cold": case["cold_target"],
+                      "warm": case["warm_target"]}.get(kind)
             rows.append(f"| {name} | {kind} | " + " | ".join(f"{med[c]:.2f}" for c in COLUMNS)
                         + " | " + ", ".join(f"{r['wall']:.1f}" for r in runs) + " | "
                         + (f"{target:g} ({med['wall'] / target:.2f})" if target else "-") + " |")
@@ -175,7 +186,8 @@ def main(argv=None) -> None:
                          f"(stages {json.dumps(sec[-1]['stages'])})")
 
     print("Wall seconds of one process, split (medians); cold: an empty compile cache, warm: filled "
-          "by a cold run; api: gridplan.plan + Plan.save in a process, warm cache.")
+          "by a cold run; api: gridplan.plan + Plan.save in a process, warm cache"
+          + ("; first: numba's kernel cache empty too." if a.first else "."))
     print("| case | cache | wall | start-up | compile | plan | outputs | exit | walls | target wall (ratio) |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     for row in rows:
