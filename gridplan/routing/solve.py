@@ -68,20 +68,25 @@ def _farthest_bound(dist: np.ndarray, depot: int) -> float:
     return float(2 * np.delete(dist[depot], depot).max(initial=0.0))
 
 
+def _on_cores(fn, count: int) -> list:
+    """``fn(slice(0, count))`` computed as one slice per CPU core, from threads, the lists
+    joined: the same results for an ``fn`` whose item results depend on their item alone and
+    whose work is compiled code that releases the GIL (numba ``nogil``)."""
+    workers = min(cpu_workers(), count)
+    if workers <= 1:
+        return fn(slice(0, count))
+    size = -(-count // workers)
+    with ThreadPoolExecutor(workers) as pool:
+        parts = pool.map(fn, [slice(i, i + size) for i in range(0, count, size)])
+        return [out for part in parts for out in part]
+
+
 def _two_opt_on_cores(routes, dist, docks) -> list[list[int]]:
-    """:func:`two_opt_routes` on one slice of ``routes`` per CPU core, from threads: the same
-    tours (a tour's result depends on it alone); NumPy's large steps release the GIL
-    (measured on 2 cores: 1.3x on 64 x 4 routes of 75 guards, 1.7x on 4 x 8 routes of 240).
+    """:func:`two_opt_routes` on one slice of ``routes`` per CPU core (:func:`_on_cores`;
+    measured on 2 cores: 1.3x on 64 x 4 routes of 75 guards, 1.7x on 4 x 8 routes of 240).
     ``docks``: one point for every route, or one per route."""
     docks = route_docks(docks, len(routes))
-    workers = min(cpu_workers(), len(routes))
-    if workers <= 1:
-        return two_opt_routes(routes, dist, docks)
-    size = -(-len(routes) // workers)
-    slices = [slice(i, i + size) for i in range(0, len(routes), size)]
-    with ThreadPoolExecutor(workers) as pool:
-        return [r for part in pool.map(lambda sl: two_opt_routes(routes[sl], dist, docks[sl]), slices)
-                for r in part]
+    return _on_cores(lambda sl: two_opt_routes(routes[sl], dist, docks[sl]), len(routes))
 
 
 def solve_minmax(points, *, depot=0, m: int, seeds=1, distances=None,
@@ -129,9 +134,14 @@ def solve_minmax(points, *, depot=0, m: int, seeds=1, distances=None,
     flat = _two_opt_on_cores([r for routes in som for r in routes], dist, np.tile(docks, len(seeds)))
     paper = [flat[k * m:(k + 1) * m] for k in range(len(seeds))]
     nearest = nearest_points(dist, docks, params.local_search.neighbours)
-    improved = [minmax_local_search(routes, dist, docks, params.local_search, nearest=nearest)[0]
-                for routes in paper]
+    improved = _on_cores(lambda sl: [minmax_local_search(routes, dist, docks, params.local_search,
+                                                         nearest=nearest)[0] for routes in paper[sl]],
+                         len(paper))
     paper_set, improved_set = _best(paper, dist, docks, seeds), _best(improved, dist, docks, seeds)
+    # the bound (compiled, nogil) on a second core while the best seeds are polished; its step
+    # target is the best longest route so far
+    bounding = ThreadPoolExecutor(1)
+    bound_job = bounding.submit(lower_bound, dist, depot, m, upper=improved_set.longest)
     rf = params.route_first
     final, constructor, best_key, rf_longest = improved_set.routes, "som", None, None
     # the constructor splits one tour at one depot: with several docks the SOM's routes are polished
@@ -162,7 +172,8 @@ def solve_minmax(points, *, depot=0, m: int, seeds=1, distances=None,
         improved_set = RouteSet(tuple(tuple(int(g) for g in r) for r in final),
                                 route_lengths(final, dist, docks), improved_set.per_seed_longest,
                                 improved_set.best_seed, improved_set.per_seed_total)
-    bound, kind = lower_bound(dist, depot, m, upper=improved_set.longest)
+    bound, kind = bound_job.result()
+    bounding.shutdown()
     result = MinMaxResult(paper_set, improved_set, int(docks[0]), seeds, bound, "", kind, constructor, rf_longest,
                           docks=tuple(docks.tolist()))
     if result.idle_robots:
