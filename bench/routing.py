@@ -155,7 +155,7 @@ def scaling(sizes, robots, seeds: int, peers: bool, params: RoutingParams) -> li
     rows = []
     for n, m in zip(sizes, robots):
         xy = np.random.default_rng(n).uniform(0, 100, (n, 2))
-        solve_minmax(xy, m=m, seeds=2, params=params)                # compile this bucket
+        solve_minmax(xy, m=m, seeds=seeds, params=params)    # compile this bucket and slice size
         t = time.perf_counter()
         res = solve_minmax(xy, m=m, seeds=seeds, params=params)
         wall = time.perf_counter() - t
@@ -195,7 +195,7 @@ def willow(seeds: int, peers: bool, params: RoutingParams, m: int = 4) -> None:
     rc = np.array(spec["points_rc"])
     dist = distance_matrix(free, rc).lengths_px * spec["resolution_m"]
     xy = rc[:, ::-1] * spec["resolution_m"]
-    solve_minmax(xy, m=m, seeds=2, distances=dist, params=params)
+    solve_minmax(xy, m=m, seeds=seeds, distances=dist, params=params)   # compile (same slice size)
     t = time.perf_counter()
     res = solve_minmax(xy, m=m, seeds=seeds, distances=dist, params=params)
     wall = time.perf_counter() - t
