@@ -345,6 +345,7 @@ def som_winners(key: jax.Array, prob: SOMProblem, *, m: int, params: SOMParams, 
     slots = jnp.arange(M_pad)
     rings = jnp.arange(m)
     padded_neuron = jnp.broadcast_to(slots >= M, (m, M_pad))
+    docks = _ring_docks(prob, m)
 
     def present(i, carry):
         neurons, ends, length, inhibited, sequence, gain, order, ring_order, ring_rank = carry
@@ -373,7 +374,7 @@ def som_winners(key: jax.Array, prob: SOMProblem, *, m: int, params: SOMParams, 
         # over every ring)
         neurons, ends = jax.tree.map(lambda z, row: z.at[r].set(row), (neurons, ends),
                                      (ring, ring_ends))
-        dock = prob.depot if prob.docks.shape[0] == 1 else prob.docks[r]
+        dock = docks if docks.ndim == 0 else docks[r]
         length = jnp.where(rings == r, _ring_length(space, prob, ring, M, dock, ring_ends), length)
         win = r * M_pad + j
         sequence = jax.lax.dynamic_update_index_in_dim(sequence, win, i, 0)
@@ -399,7 +400,7 @@ def som_winners(key: jax.Array, prob: SOMProblem, *, m: int, params: SOMParams, 
 
     k_init, key = jax.random.split(key)
     neurons = space.init(k_init, prob, m, M_pad, M, n, params.init_radius_fraction * prob.scale)
-    length = _ring_length(space, prob, neurons, M, _ring_docks(prob, m))
+    length = _ring_length(space, prob, neurons, M, docks)
     zeros = jnp.zeros(n_pad, jnp.int32)
     state = _State(neurons, length, gain0, key, jnp.int32(0), zeros, zeros, jnp.bool_(False))
     state = jax.lax.while_loop(lambda s: (s.epoch < params.max_epochs) & ~s.converged, epoch, state)
