@@ -68,8 +68,9 @@ def som_batch_parallel(keys, prob, *, m: int, params: SOMParams, mode: str,
         return som_batch(keys, prob, m=m, params=params, mode=mode)
     size = -(-S // workers)
     keys = jnp.concatenate([keys, jnp.repeat(keys[-1:], size * workers - S, axis=0)])
-    # each thread waits for its own slice: left to JAX's asynchronous dispatch, the slices
-    # sometimes ran one after the other (measured: 64 seeds x 1000 points, 4 s or 8-9 s)
+    # each thread waits for its own slice: left to JAX's asynchronous dispatch, the two
+    # executions often took twice the CPU for the same work (64 seeds x 1000 points: 8-9 s
+    # wall, 15-16 s CPU, against 4 s and 8 s)
     run = lambda k: jax.block_until_ready(som_batch(k, prob, m=m, params=params, mode=mode))
     with ThreadPoolExecutor(workers) as pool:
         outs = list(pool.map(run, [keys[w * size:(w + 1) * size] for w in range(workers)]))
