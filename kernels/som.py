@@ -132,8 +132,8 @@ def make_problem(xy, dist, *, depot, stop_distance=None, stop_fraction: float = 
     guards[:n] = np.flatnonzero(~is_dock)
     scale = max(float(np.float32(dist_p[docks].max())), 1e-12)
     stop = stop_fraction * np.float32(scale) if stop_distance is None else stop_distance
-    return SOMProblem(jnp.asarray(xy_p), jnp.asarray(dist_p), jnp.asarray(guards), jnp.int32(depot), jnp.asarray(docks),
-                      jnp.float32(scale), jnp.float32(stop), jnp.int32(n))
+    return SOMProblem(jnp.asarray(xy_p), jnp.asarray(dist_p), jnp.asarray(guards), jnp.int32(depot),
+                      jnp.asarray(docks), jnp.float32(scale), jnp.float32(stop), jnp.int32(n))
 
 
 # --- the Euclidean space: neurons are points, one array per coordinate (fast under vmap) ------
@@ -294,13 +294,13 @@ class _Graph:
         """:meth:`link_ends` of ``(p, q)`` from ``ends``, those of ``(old_p, old_q)``, after a move
         toward ``x``: each end point of a moved neuron is an old one or ``x`` (:meth:`move`), so
         the values come from ``ends`` or from the row of ``x`` (contiguous); the same numbers."""
-        from_x = to_x = prob.dist[x]        # dist is symmetric
+        row = prob.dist[x]          # D[x, v] and, dist being symmetric, D[u, x] = row[u]
         aa, ab, ba, bb = ends
 
         def one(u, v):
             kept = jnp.where(u == old_p.a, jnp.where(v == old_q.a, aa, ab),
                              jnp.where(v == old_q.a, ba, bb))
-            return jnp.where(u == x, from_x[v], jnp.where(v == x, to_x[u], kept))
+            return jnp.where(u == x, row[v], jnp.where(v == x, row[u], kept))
         return tuple(one(u, v) for u in (p.a, p.b) for v in (q.a, q.b))
 
     @staticmethod
