@@ -10,6 +10,7 @@ Bad input ends with one line naming the problem on stderr, exit status 2, and no
 from __future__ import annotations
 
 import argparse
+import contextlib
 import logging
 import os
 import sys
@@ -222,7 +223,8 @@ def _cmd_plan(args) -> int:
     # the map is read before the planner (and JAX) is imported: a bad file is answered at once
     grid = load_map(default_map_path() if args.map is None else Path(args.map),
                     resolution_m=params.map.resolution_m, free_threshold=params.map.free_threshold)
-    from gridplan.plan import plan as run_plan
+    with _signals_held():    # jaxlib's C++ start-up aborts the process if a signal's exception crosses it
+        from gridplan.plan import plan as run_plan
 
     result = run_plan(grid, params, progress=not args.quiet and sys.stderr.isatty())
     files = render_files(result, formats)  # everything rendered before anything is written
@@ -339,6 +341,33 @@ def _check_signals() -> None:
 
     if _SIGNALS:
         raise _Terminated() if _SIGNALS[-1] == signal.SIGTERM else KeyboardInterrupt
+
+
+@contextlib.contextmanager
+def _signals_held():
+    """Hold stop signals while the block runs (record them, raise nothing), then raise the last
+    one received: an exception raised while a C++ extension initialises (jaxlib's, on import)
+    is not unwound but aborts the process (status -6 or -11 instead of 130 or 143).
+
+    >>> with _signals_held():
+    ...     import jax
+    """
+    import signal
+
+    held = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)
+            if signal.getsignal(sig) in (_raise_interrupted, _raise_terminated)}
+    for sig in held:
+        signal.signal(sig, _record_signal)
+    try:
+        yield
+    finally:
+        for sig, handler in held.items():
+            signal.signal(sig, handler)
+    _check_signals()
+
+
+def _record_signal(signum, frame):
+    _SIGNALS.append(signum)
 
 
 def _unraisable_hook(default):
