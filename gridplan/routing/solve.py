@@ -141,7 +141,26 @@ def solve_minmax(points, *, depot=0, m: int, seeds=1, distances=None,
     # the bound (compiled, nogil) on a second core while the best seeds are polished; its step
     # target is the best longest route so far
     bounding = ThreadPoolExecutor(1)
-    bound_job = bounding.submit(lower_bound, dist, depot, m, upper=improved_set.longest)
+    try:
+        bound_job = bounding.submit(lower_bound, dist, depot, m, upper=improved_set.longest)
+        improved_set, constructor, rf_longest = _polish(improved, improved_set, dist, docks, depot, m,
+                                                        guards, nearest, len(seeds), params)
+        bound, kind = bound_job.result()
+    finally:    # an exception in the polish leaves the bound's thread to end on its own
+        bounding.shutdown(wait=False, cancel_futures=True)
+    result = MinMaxResult(paper_set, improved_set, int(docks[0]), seeds, bound, "", kind, constructor, rf_longest,
+                          docks=tuple(docks.tolist()))
+    if result.idle_robots:
+        result = dataclasses.replace(result, note=f"{result.idle_robots} of {m} robots stay at {_home(depot)}")
+    log.info("solve_minmax: n=%d m=%d seeds=%d paper %.4g improved %.4g (%s; lower bound %.4g, %s)",
+             n, m, len(seeds), result.paper.longest, result.longest, constructor, bound, kind)
+    return result
+
+
+def _polish(improved, improved_set, dist, docks, depot, m, guards, nearest, n_seeds, params):
+    """The best ``polish_seeds`` SOM results and the route-first constructor's routes, each
+    finished (Or-opt, MinMax moves, tidy-up); the best of them and ``improved_set``'s routes.
+    Returns the route set, the constructor that gave it and the route-first longest route."""
     rf = params.route_first
     final, constructor, best_key, rf_longest = improved_set.routes, "som", None, None
     # the constructor splits one tour at one depot: with several docks the SOM's routes are polished
@@ -155,7 +174,7 @@ def solve_minmax(points, *, depot=0, m: int, seeds=1, distances=None,
             return finish_routes(routes, dist, docks, ls, nearest, near_t, with_tidy=rf.tidy)
 
         keys = [score(r, dist, docks) for r in improved]
-        order = sorted(range(len(seeds)), key=lambda k: (keys[k][0], k))   # as _best: first min
+        order = sorted(range(n_seeds), key=lambda k: (keys[k][0], k))   # as _best: first min
         candidates = [(finish(improved[k]), "som") for k in order[:rf.polish_seeds]]
         if build:
             built = finish(route_first_routes(dist, depot, m, rf))
@@ -172,15 +191,7 @@ def solve_minmax(points, *, depot=0, m: int, seeds=1, distances=None,
         improved_set = RouteSet(tuple(tuple(int(g) for g in r) for r in final),
                                 route_lengths(final, dist, docks), improved_set.per_seed_longest,
                                 improved_set.best_seed, improved_set.per_seed_total)
-    bound, kind = bound_job.result()
-    bounding.shutdown()
-    result = MinMaxResult(paper_set, improved_set, int(docks[0]), seeds, bound, "", kind, constructor, rf_longest,
-                          docks=tuple(docks.tolist()))
-    if result.idle_robots:
-        result = dataclasses.replace(result, note=f"{result.idle_robots} of {m} robots stay at {_home(depot)}")
-    log.info("solve_minmax: n=%d m=%d seeds=%d paper %.4g improved %.4g (%s; lower bound %.4g, %s)",
-             n, m, len(seeds), result.paper.longest, result.longest, constructor, bound, kind)
-    return result
+    return improved_set, constructor, rf_longest
 
 
 def _home(depot) -> str:
