@@ -211,8 +211,9 @@ def _cleanup_line(report: dict) -> str:
 
 
 def _cmd_plan(args) -> int:
-    from gridplan.maps import default_map_path, load_map
-    from gridplan.outputs import FORMATS, atomic_write, render_files
+    with _signals_held():           # OpenCV's and NumPy's extensions load here
+        from gridplan.maps import default_map_path, load_map
+        from gridplan.outputs import FORMATS, atomic_write, render_files
 
     params = _plan_params(args)
     formats = tuple(f.strip() for f in args.format.split(",") if f.strip())
@@ -227,8 +228,10 @@ def _cmd_plan(args) -> int:
         from gridplan.plan import plan as run_plan
 
     result = run_plan(grid, params, progress=not args.quiet and sys.stderr.isatty())
-    files = render_files(result, formats)  # everything rendered before anything is written
-    _check_signals()                       # a stop signal received so far writes nothing
+    # everything rendered before anything is written (matplotlib's extensions load here), and
+    # a stop signal received so far writes nothing
+    with _signals_held():
+        files = render_files(result, formats)
     for name, data in files.items():
         atomic_write(out / name, data)
     if not args.quiet:
@@ -238,20 +241,21 @@ def _cmd_plan(args) -> int:
 
 
 def _cmd_info(args) -> int:
-    import matplotlib
-
-    matplotlib.use("Agg")
     import io
 
-    import matplotlib.pyplot as plt
-    from skimage.measure import label
+    with _signals_held():           # matplotlib's and scikit-image's extensions load here
+        import matplotlib
 
-    from gridplan.maps import load_map
-    from gridplan.outputs import atomic_write
-    from gridplan.params import MapParams, PlanParams
-    from gridplan.cleanup import map_cleanup
-    from gridplan.plot import DROPPED_RGB, SPECK_RGB, plot_map
-    from gridplan.workspace import make_workspace
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        from skimage.measure import label
+
+        from gridplan.cleanup import map_cleanup
+        from gridplan.maps import load_map
+        from gridplan.outputs import atomic_write
+        from gridplan.params import MapParams, PlanParams
+        from gridplan.plot import DROPPED_RGB, SPECK_RGB, plot_map
+        from gridplan.workspace import make_workspace
 
     map_params = MapParams(**_map_overrides(args))
     grid = load_map(args.map, resolution_m=map_params.resolution_m)
@@ -295,7 +299,8 @@ def _cmd_info(args) -> int:
 
 
 def _cmd_sweep(args) -> int:
-    from gridplan.sweep import SweepSpec, run_sweep
+    with _signals_held():
+        from gridplan.sweep import SweepSpec, run_sweep
 
     spec = SweepSpec.from_yaml(args.sweep_file)
     results = Path(args.results) if args.results else Path("gridplan-sweeps") / Path(args.sweep_file).stem
@@ -309,7 +314,8 @@ def _cmd_sweep(args) -> int:
 
 
 def _cmd_report(args) -> int:
-    from gridplan.report import write_report
+    with _signals_held():
+        from gridplan.report import write_report
 
     for path in write_report(args.results_dir, args.out):
         print(f"wrote      {path}")
@@ -346,8 +352,9 @@ def _check_signals() -> None:
 @contextlib.contextmanager
 def _signals_held():
     """Hold stop signals while the block runs (record them, raise nothing), then raise the last
-    one received: an exception raised while a C++ extension initialises (jaxlib's, on import)
-    is not unwound but aborts the process (status -6 or -11 instead of 130 or 143).
+    one received so far: an exception raised while a C++ extension initialises is not unwound
+    but aborts the process (jaxlib's: status -6 or -11 instead of 130 or 143) or fails its
+    import with a traceback (pybind11's).
 
     >>> with _signals_held():
     ...     import jax

@@ -163,3 +163,24 @@ def test_a_write_stopped_halfway_leaves_the_old_file_and_no_temp(tmp_path, monke
         outputs.atomic_write(target, b'{"ok": 2, "and much more": "..."}')
     assert json.loads(target.read_text()) == {"ok": 1}
     assert [p.name for p in tmp_path.iterdir()] == ["plan.json"]
+
+
+def test_signals_held_raises_the_stop_after_the_block():
+    """A Ctrl-C inside ``_signals_held`` (C++ extensions loading) lets the block finish, then
+    raises; the handler is the raising one again afterwards."""
+    from gridplan import cli
+
+    previous = signal.signal(signal.SIGINT, cli._raise_interrupted)
+    cli._SIGNALS.clear()
+    finished = False
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            with cli._signals_held():
+                os.kill(os.getpid(), signal.SIGINT)
+                time.sleep(0.05)        # Python runs the handler here, between bytecodes
+                finished = True
+        assert finished and cli._SIGNALS == [signal.SIGINT]
+        assert signal.getsignal(signal.SIGINT) is cli._raise_interrupted
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        cli._SIGNALS.clear()
