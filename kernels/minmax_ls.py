@@ -23,9 +23,10 @@ import numpy as np
 from gridplan.kernels.two_opt import MAX_STEPS, two_opt_tour_compiled
 
 _JIT = dict(cache=True, nogil=True)
-# "none yet" typed int64: a literal -1 in the best-move variables would compile extra copies of
-# the helpers they are passed to
+# "none yet" and "the first place" typed int64: a literal -1 or 0 in the best-move variables
+# would compile extra copies of the helpers they are passed to
 _NONE = np.int64(-1)
+_FIRST = np.int64(0)
 
 
 @nb.njit(**_JIT)
@@ -147,8 +148,8 @@ def minmax_ls(R, size, dist, docks, nearest, relocate, exchange, max_moves, tol)
                         dock = docks[s]
                         cost = dist[dock, g] + dist[g, dock] - dist[dock, dock]
                         worse = max(left, lengths[s] + cost)
-                        if _lex_less(worse, s, p, size[s], rv, rs, rp, rq):   # place 0, as int64
-                            rv, rs, rp, rq = worse, s, p, size[s]
+                        if _lex_less(worse, s, p, _FIRST, rv, rs, rp, rq):
+                            rv, rs, rp, rq = worse, s, p, _FIRST
         # exchange
         ev, ep, es, eq = inf, _NONE, _NONE, _NONE
         if exchange:
