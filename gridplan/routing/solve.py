@@ -144,7 +144,7 @@ def solve_minmax(points, *, depot=0, m: int, seeds=1, distances=None,
     try:
         bound_job = bounding.submit(lower_bound, dist, depot, m, upper=improved_set.longest)
         improved_set, constructor, rf_longest = _polish(improved, improved_set, dist, docks, depot, m,
-                                                        guards, nearest, len(seeds), params)
+                                                        guards, nearest, params)
         bound, kind = bound_job.result()
     finally:    # an exception in the polish leaves the bound's thread to end on its own
         bounding.shutdown(wait=False, cancel_futures=True)
@@ -157,7 +157,7 @@ def solve_minmax(points, *, depot=0, m: int, seeds=1, distances=None,
     return result
 
 
-def _polish(improved, improved_set, dist, docks, depot, m, guards, nearest, n_seeds, params):
+def _polish(improved, improved_set, dist, docks, depot, m, guards, nearest, params):
     """The best ``polish_seeds`` SOM results and the route-first constructor's routes, each
     finished (Or-opt, MinMax moves, tidy-up); the best of them and ``improved_set``'s routes.
     Returns the route set, the constructor that gave it and the route-first longest route."""
@@ -174,7 +174,7 @@ def _polish(improved, improved_set, dist, docks, depot, m, guards, nearest, n_se
             return finish_routes(routes, dist, docks, ls, nearest, near_t, with_tidy=rf.tidy)
 
         keys = [score(r, dist, docks) for r in improved]
-        order = sorted(range(n_seeds), key=lambda k: (keys[k][0], k))   # as _best: first min
+        order = sorted(range(len(improved)), key=lambda k: (keys[k][0], k))   # as _best: first min
         candidates = [(finish(improved[k]), "som") for k in order[:rf.polish_seeds]]
         if build:
             built = finish(route_first_routes(dist, depot, m, rf))
