@@ -51,8 +51,23 @@ def _integer(text: str) -> int:
         raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
 
 
+class _VersionAction(argparse.Action):
+    """``--version``: the version and the numba kernels' compile state (``gridplan.numba_cache``)."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        with _signals_held():            # numba's extensions load here
+            from gridplan._version import __version__
+            from gridplan.numba_cache import kernel_state
+
+            state = kernel_state()
+        print(f"gridplan {__version__}; {state.describe()}")
+        parser.exit(0)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="gridplan", description="Multi-robot inspection planning on floor plans.")
+    parser.add_argument("--version", action=_VersionAction, nargs=0,
+                        help="print the version and whether the CPU kernels are compiled, then exit")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     p = sub.add_parser("plan", help="place sensing locations and plan MinMax routes")
@@ -225,7 +240,11 @@ def _cmd_plan(args) -> int:
     grid = load_map(default_map_path() if args.map is None else Path(args.map),
                     resolution_m=params.map.resolution_m, free_threshold=params.map.free_threshold)
     with _signals_held():    # jaxlib's C++ start-up aborts the process if a signal's exception crosses it
+        from gridplan.numba_cache import FIRST_RUN_NOTE, kernel_state
         from gridplan.plan import plan as run_plan
+
+        if not args.quiet and not kernel_state().complete:
+            print(f"gridplan: {FIRST_RUN_NOTE}", file=sys.stderr, flush=True)
 
     result = run_plan(grid, params, progress=not args.quiet and sys.stderr.isatty())
     # everything rendered before anything is written (matplotlib's extensions load here), and
@@ -252,11 +271,13 @@ def _cmd_info(args) -> int:
 
         from gridplan.cleanup import map_cleanup
         from gridplan.maps import load_map
+        from gridplan.numba_cache import kernel_state
         from gridplan.outputs import atomic_write
         from gridplan.params import MapParams, PlanParams
         from gridplan.plot import DROPPED_RGB, SPECK_RGB, plot_map
         from gridplan.workspace import make_workspace
 
+        kernels = kernel_state()    # numba's extensions load here
     map_params = MapParams(**_map_overrides(args))
     grid = load_map(args.map, resolution_m=map_params.resolution_m)
     cleanup = map_cleanup(grid, PlanParams(map=map_params))
@@ -294,6 +315,7 @@ def _cmd_info(args) -> int:
     plt.close(fig)
     out = _out_dir(args, args.map) / "info.png"
     atomic_write(out, buf.getvalue())
+    print(f"kernels      {kernels.describe()}")
     print(f"wrote        {out}")
     return 0
 

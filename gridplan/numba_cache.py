@@ -1,0 +1,69 @@
+"""Whether numba's CPU kernels are compiled already: numba compiles each cached kernel once
+after an install (about 30 s on a 2-core machine) and keeps it beside its source
+(``kernels/__pycache__``, or ``$NUMBA_CACHE_DIR``); this module reads numba's own index of
+that cache, so that the command can say so before a first plan instead of seeming to hang.
+
+A kernel counts as compiled when its index holds at least one compiled signature for the
+current source (numba's own freshness stamp). Reading the state imports numba and the kernel
+modules (no JAX), about 1 s; nothing is compiled.
+
+>>> state = kernel_state()
+>>> 0 <= state.compiled <= state.total
+True
+"""
+from __future__ import annotations
+
+import dataclasses
+import importlib
+
+# the kernel modules holding ``@njit(cache=True)`` kernels (tests/test_numba_cache.py checks
+# that the list names every one of them)
+CACHED_MODULES = ("exact", "gridpath", "minmax_ls", "tsp", "two_opt", "visibility_numba")
+FIRST_RUN_NOTE = "compiling the CPU kernels once after install (numba), about 30 s; later runs start at once"
+
+
+@dataclasses.dataclass(frozen=True)
+class KernelState:
+    """How many of the cached numba kernels have a compiled signature on disk."""
+
+    compiled: int
+    total: int
+
+    @property
+    def complete(self) -> bool:
+        return self.compiled == self.total
+
+    def describe(self) -> str:
+        """One phrase for ``--version`` and ``info``."""
+        if self.complete:
+            return f"CPU kernels compiled ({self.total} numba kernels cached)"
+        return (f"CPU kernels not yet compiled ({self.compiled} of {self.total} numba kernels cached; "
+                "the first plan compiles them, about 30 s)")
+
+
+def cached_kernels() -> list:
+    """Every numba dispatcher with an on-disk cache in the kernel modules (one per function)."""
+    from numba.core.registry import CPUDispatcher
+
+    kernels = []
+    for name in CACHED_MODULES:
+        module = importlib.import_module(f"gridplan.kernels.{name}")
+        for value in vars(module).values():
+            if isinstance(value, CPUDispatcher) and value._cache.__class__.__name__ != "NullCache" \
+                    and value.__module__ == module.__name__:
+                kernels.append(value)
+    return kernels
+
+
+def kernel_state() -> KernelState:
+    """The compiled / total count of the cached numba kernels (reads numba's cache index)."""
+    kernels = cached_kernels()
+    compiled = sum(1 for k in kernels if _has_compiled_signature(k))
+    return KernelState(compiled, len(kernels))
+
+
+def _has_compiled_signature(dispatcher) -> bool:
+    try:
+        return bool(dispatcher._cache._cache_file._load_index())
+    except Exception:        # an unreadable or foreign index: numba recompiles, so count it as not compiled
+        return False
