@@ -171,3 +171,19 @@ def test_lazy_exports_keep_the_public_names():
                  "assert Plan is gridplan.Plan and BPParams is gridplan.BPParams and SOMParams is gridplan.SOMParams\n"
                  "print('ok')")
     assert out == "ok"
+
+
+def test_top_level_private_modules_are_the_documented_shared_ones():
+    """A stage's private helper lives inside its stage's package; the top level holds only the
+    private modules that ARCHITECTURE.md names as shared by several packages."""
+    import re
+
+    on_disk = {p.name for p in (ROOT / "gridplan").glob("_*.py") if p.name != "__init__.py"}
+    documented = set(re.findall(r"`gridplan/(_[a-z_]+\.py)`", (ROOT / "docs" / "ARCHITECTURE.md").read_text()))
+    assert on_disk == documented
+    users = {name: set() for name in on_disk}
+    for module, edges in import_graph(function_level=True).items():
+        for name in on_disk:
+            if f"gridplan.{name[:-3]}" in edges:
+                users[name].add(module)
+    assert len(users["_lazy.py"]) >= 2 and users["_version.py"], users
