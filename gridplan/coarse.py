@@ -315,7 +315,7 @@ def place_coarse(cp: CoarsePlan, *, range_m: float, method: str, seed: int, para
         phase_s=phase_s,
         coverage_target=coarse_pl.coverage_target,
         raw_fraction=done.raw_fraction,
-        n_raw_targets=fine.n_reachable,
+        n_raw_targets=fine.n_raw_targets,
         raw_unseen_rc=done.raw_unseen_rc,
     )
     return placement, anchors, ok

@@ -230,7 +230,29 @@ def _load_movingai(path: Path) -> GridMap:
     return GridMap(free=free, resolution_m=1.0, source=str(path))
 
 
-def _load_ros_yaml(path: Path) -> GridMap:
+@dataclasses.dataclass(frozen=True, eq=False)
+class RosRaster:
+    """A map_server YAML read and checked, with its decoded image (``read_ros_yaml``); also
+    the reader of Nav2 costmap filter masks (``gridplan.zones``)."""
+
+    image: np.ndarray
+    mode: str
+    negate: bool
+    free_thresh: float
+    occupied_thresh: float
+    resolution_m: float
+    origin: tuple[float, float, float]
+
+
+def read_ros_yaml(path) -> RosRaster:
+    """The checked keys of a map_server YAML and its decoded image; MapError names the file.
+
+    >>> read_ros_yaml("no/such/mask.yaml")
+    Traceback (most recent call last):
+    gridplan.errors.MapError: no/such/mask.yaml: no such file
+    """
+    path = Path(path)
+    _check_file(path)
     try:
         meta = yaml.safe_load(_read_text(path))
     except yaml.YAMLError as exc:
@@ -260,14 +282,34 @@ def _load_ros_yaml(path: Path) -> GridMap:
     origin = _origin(meta["origin"], path)
     if origin[2] != 0.0:
         log.warning("%s: origin yaw %g is stored but not applied (the map stays axis-aligned)", path, origin[2])
-    free, unknown = _ros_classify(_read_image(image_path), mode, bool(negate), free_thresh, occupied_thresh)
+    return RosRaster(_read_image(image_path), mode, bool(negate), free_thresh, occupied_thresh, resolution_m, origin)
+
+
+def _load_ros_yaml(path: Path) -> GridMap:
+    ros = read_ros_yaml(path)
+    free, unknown = _ros_classify(ros.image, ros.mode, ros.negate, ros.free_thresh, ros.occupied_thresh)
     return GridMap(
         free=free,
-        resolution_m=resolution_m,
-        origin=origin,
+        resolution_m=ros.resolution_m,
+        origin=ros.origin,
         source=str(path),
         unknown=unknown,
     )
+
+
+def ros_occupancy(ros: RosRaster) -> np.ndarray:
+    """Each pixel's occupancy in [0, 1] as map_server reads it (float64 (h, w)), NaN where the
+    format itself says unknown: trinary and scale ``(max - grey) / max`` (``grey / max`` with
+    negate; trinary averages the alpha channel in, scale calls a non-opaque pixel unknown),
+    raw the value / 100 (above 100 unknown, negate ignored, as in Nav2)."""
+    grey, alpha, max_value = _grey_and_alpha(ros.image, include_alpha=(ros.mode == "trinary"))
+    if ros.mode == "raw":
+        percent = np.rint(grey * (255.0 / max_value))
+        return np.where(percent > 100, np.nan, percent / 100.0)
+    occupancy = grey / max_value if ros.negate else (max_value - grey) / max_value
+    if ros.mode == "scale" and alpha is not None:
+        occupancy = np.where(alpha == max_value, occupancy, np.nan)
+    return occupancy
 
 
 def _ros_classify(image, mode, negate, free_thresh, occupied_thresh):

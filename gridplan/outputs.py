@@ -18,15 +18,21 @@ observable_cells, unobservable_cells, reachable_cells (the targets), raw_fractio
 raw_reachable_cells, raw_unseen_cells, method, resolution_m, range_px}, seeds{seed, placement_seed,
 routing_seed, routes_from (som | route_first), placement_seeds, routing_seeds}, params, timings_s,
 runs[{placement_seed, routing_seed, guards, longest_paper_m, longest_m, longest_paper_s,
-longest_s}], note``. Under a time objective (``objective.kind == "time"``) ``time_s`` is each
-robot's driving time plus its dwell, the bound, the gap and the runs' ``*_s`` are in seconds,
+longest_s}], note, zones`` (null without zone files, else ``{keepout_cells, keepout_m2,
+keepout_target_cells, cut_off_cells, cut_off_m2, ignore_cells, ignore_m2,
+ignored_reachable_cells, files[{source, kind (keepout | ignore), format (nav2_mask | geojson |
+image), cells, m2}]}``, ``gridplan.zones``). Under a time objective (``objective.kind ==
+"time"``) ``time_s`` is each robot's driving time plus its dwell, the bound, the gap and the runs' ``*_s`` are in seconds,
 and ``lower_bound_m``, ``longest_paper_m`` and the runs' ``*_m`` are null; otherwise
 ``time_s`` is null. ``start`` is robot 1's dock; ``dock`` is each robot's own.
 
 ``certificate.fraction`` is of the targets (the cleaned map's; of the observable ones when
 ``target`` is 1); ``raw_fraction`` is what the guards see exactly of the raw map's reachable
 free cells with every blocked cell blocking; ``map.cleanup.dropped_target_cells`` counts the
-reachable free cells that are not targets.
+reachable free cells that are not targets. With zones, the certificate's ``reachable_cells``
+and ``raw_reachable_cells`` leave out the ignored cells; ``map.reachable_cells`` leaves out
+what the keepout cuts off from the start (``zones.cut_off_cells``, in
+``unreachable_free_cells``); keepout cells stay targets (``zones.keepout_target_cells``).
 """
 from __future__ import annotations
 
@@ -119,6 +125,7 @@ def plan_to_dict(plan) -> dict:
         "timings_s": plan.timings_s,
         "runs": [run.__dict__ for run in plan.runs],
         "note": plan.note,
+        "zones": plan.zones,
     }
 
 

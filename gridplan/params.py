@@ -43,6 +43,29 @@ class MapParams:
         check_speck_m2(self.speck_m2)
 
 
+def _check_paths(name, value) -> tuple[str, ...]:
+    """One path or a list of paths as a tuple of non-empty strings."""
+    paths = (value,) if isinstance(value, (str, Path)) else value
+    if not isinstance(paths, (list, tuple)) or not all(isinstance(v, (str, Path)) and str(v) for v in paths):
+        raise ParamError(f"zones: {name} must be a file path or a list of file paths, got {value!r}")
+    return tuple(str(v) for v in paths)
+
+
+@dataclasses.dataclass(frozen=True)
+class ZoneParams:
+    """Zone files (``gridplan.zones``, ours): ``keepout``, where robots must not go (no guard,
+    no path; still seen unless also ignored), and ``ignore``, what need not be seen. Each a
+    list of file paths (relative to the working directory): a Nav2 costmap filter mask (YAML),
+    a GeoJSON file of polygons in the map's world frame, or an image of the map's size."""
+
+    keepout: tuple[str, ...] = ()
+    ignore: tuple[str, ...] = ()
+
+    def __post_init__(self):
+        for kind in ("keepout", "ignore"):
+            object.__setattr__(self, kind, _check_paths(kind, getattr(self, kind)))
+
+
 @dataclasses.dataclass(frozen=True)
 class PlanParams:
     """What to plan: sensing range, robots, start, method, and how many seeds.
@@ -80,6 +103,7 @@ class PlanParams:
     max_cells: int | None = 6_000_000
     memory_budget_gib: float | None = 8.0
     map: MapParams = MapParams()
+    zones: ZoneParams = ZoneParams()
     rds: RDSParams = RDSParams()
     bp: BPParams = BPParams()
     som: SOMParams = SOMParams()

@@ -30,6 +30,7 @@ from gridplan.result import SCHEMA, Plan, RobotRoute, RunRecord  # noqa: F401  (
 from gridplan.routing import mission_costs, mission_time_s, solve_minmax
 from gridplan.routing.params import RoutingParams
 from gridplan.workspace import Workspace, make_workspace
+from gridplan.zones import load_zones, zones_summary
 
 log = logging.getLogger(__name__)
 
@@ -133,7 +134,7 @@ def prepare(map_or_path, params: PlanParams) -> tuple[GridMap, Workspace]:
     check_memory(grid.shape, min(params.range_m / grid.resolution_m, float(np.hypot(*grid.shape))), factor,
                  params.memory_budget_gib, str(grid.source))
     return grid, make_workspace(grid, depot_xy=params.start_xy, robot_radius_m=params.robot_radius_m,
-                                cleanup=map_cleanup(grid, params))
+                                cleanup=map_cleanup(grid, params), zones=load_zones(grid, params.zones))
 
 
 def planning_grid(ws: Workspace, params: PlanParams) -> CoarsePlan | None:
@@ -287,4 +288,5 @@ def plan(map_or_path=None, params: PlanParams | None = None, *, progress: bool =
         grid=grid,
         raw_unseen_rc=placement.raw_unseen_rc,
         workspace=ws,
+        zones=None if ws.zones is None else zones_summary(ws),
     )

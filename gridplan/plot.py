@@ -182,4 +182,4 @@ def _raw_unseen_rc(plan, grid, ws) -> np.ndarray:
     from gridplan.certify import certify
 
     range_px = plan.certificate.get("range_px", plan.params["range_m"] / grid.resolution_m)
-    return certify(grid.free, ws.reachable, plan.guards_rc, range_px).unseen_rc
+    return certify(grid.free, ws.raw_targets, plan.guards_rc, range_px).unseen_rc

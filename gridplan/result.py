@@ -83,6 +83,7 @@ class Plan:
     workspace: object | None = dataclasses.field(default=None, repr=False)
     lower_bound_kind: str = "farthest"      # which bound lower_bound_m is (gridplan.routing)
     objective: dict = dataclasses.field(default_factory=lambda: {"kind": "length", "unit": "m"})
+    zones: dict | None = None               # plan.json ``zones`` (gridplan.zones.zones_summary), None without
 
     @property
     def longest_m(self) -> float:
@@ -161,6 +162,7 @@ class Plan:
             lower_bound_kind=data.get("lower_bound_kind", "farthest"),
             objective=data.get("objective", {"kind": "length", "unit": "m"}),
             version=data["version"],
+            zones=data.get("zones"),
         )
 
     def plot(self, ax=None):

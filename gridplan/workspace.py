@@ -20,6 +20,7 @@ import numpy as np
 from gridplan.cleanup import CleanMap
 from gridplan.errors import MapError, ParamError
 from gridplan.maps import GridMap
+from gridplan.zones import Zones, check_start, keepout_clearance_m, reachable_cells, zone_targets
 
 log = logging.getLogger(__name__)
 
@@ -38,6 +39,11 @@ class Workspace:
     transparent specks. cleanup: the `CleanMap` used, or None.
     docks_rc: each robot's own start cell when they do not share the depot (the first is
     `depot_rc`; every one in `cspace`), else None.
+    zones: the keep-out and ignore zones (`gridplan.zones`), or None. With a keepout,
+    `reachable` is the depot's component of the free cells outside it plus the keepout cells
+    joined to it, the configuration space keeps the robot radius from the keepout's squares, and
+    `distance_to_wall_m` is the smaller of that and the keepout clearance; ignored cells are no
+    targets.
     distance_to_wall_m: distance from each cell centre to the centre of the nearest blocked
     cell, in metres (0 on blocked cells; cells outside the map count as blocked). A robot
     disk on a cell of `cspace` may overlap a wall cell by up to half a cell: add
@@ -54,6 +60,7 @@ class Workspace:
     sight_free: np.ndarray | None = None
     cleanup: CleanMap | None = None
     docks_rc: tuple[tuple[int, int], ...] | None = None
+    zones: Zones | None = None
 
     def __post_init__(self):
         if self.targets is None:
@@ -74,6 +81,15 @@ class Workspace:
     @property
     def n_targets(self) -> int:
         return int(np.count_nonzero(self.targets))
+
+    @property
+    def raw_targets(self) -> np.ndarray:
+        """What the raw-map certificate counts: `reachable` without the ignored cells."""
+        return self.reachable if self.zones is None else self.reachable & ~self.zones.ignore
+
+    @property
+    def n_raw_targets(self) -> int:
+        return int(np.count_nonzero(self.raw_targets))
 
     @property
     def n_dropped_targets(self) -> int:
@@ -106,7 +122,8 @@ def distance_to_wall_m(grid: GridMap) -> np.ndarray:
     return distance_px * np.float32(grid.resolution_m)
 
 
-def make_workspace(grid: GridMap, depot_xy=None, robot_radius_m: float = 0.0, cleanup: CleanMap | None = None) -> Workspace:
+def make_workspace(grid: GridMap, depot_xy=None, robot_radius_m: float = 0.0, cleanup: CleanMap | None = None,
+                   zones: Zones | None = None) -> Workspace:
     """The workspace of `grid` for a robot of radius `robot_radius_m` starting at `depot_xy`.
 
     `depot_xy` (x, y) in metres, world frame; the depot is the cell holding it. A sequence of
@@ -118,15 +135,20 @@ def make_workspace(grid: GridMap, depot_xy=None, robot_radius_m: float = 0.0, cl
     Free cells outside the depot's component are counted (`n_unreachable_free`) and logged.
     `cleanup` (from `gridplan.cleanup.clean_map` of `grid.free`) sets the targets and what
     blocks sight; the reachable cells and the configuration space stay those of the raw map.
+    `zones` (`gridplan.zones.load_zones`): keepout cells are blocked for the robot (not for
+    sight), ignored cells are no targets; a start in or near a keepout is a ParamError.
 
     Raises ParamError for a bad radius or a depot outside the map, in a wall or where the
     robot does not fit; MapError when the robot fits nowhere on the map.
     """
     radius_m = _robot_radius(robot_radius_m)
     clearance_m = distance_to_wall_m(grid)
+    keepout_m = None if zones is None else keepout_clearance_m(zones.keepout, grid.resolution_m)
+    if zones is not None:
+        clearance_m = np.minimum(clearance_m, keepout_m)
     # compare in cells, with a little slack, so 7 cells of 0.05 m count as 0.35 m
     fits = clearance_m / grid.resolution_m >= radius_m / grid.resolution_m - 1e-6
-    fits &= grid.free
+    fits &= grid.free if zones is None else grid.free & ~zones.keepout
     if not fits.any():
         raise MapError(
             f"{grid.source}: the robot (radius {radius_m:g} m) fits nowhere: the widest free space is "
@@ -140,12 +162,13 @@ def make_workspace(grid: GridMap, depot_xy=None, robot_radius_m: float = 0.0, cl
     if depot_xy is None:
         depot_rc = _default_depot(fits, clearance_m)
     else:
-        depot_rc = _depot_cell(grid, depot_xy, fits, clearance_m, radius_m, "start 1" if several else "depot_xy")
-    reachable = _component_of(grid.free, depot_rc)
+        depot_rc = _depot_cell(grid, depot_xy, fits, clearance_m, radius_m, "start 1" if several else "depot_xy",
+                               zones, keepout_m)
+    reachable = _component_of(grid.free, depot_rc) if zones is None else reachable_cells(zones, grid.free, depot_rc)
     cspace = _component_of(fits & reachable, depot_rc)
     docks_rc = None
     if several:
-        docks_rc = tuple(_dock_cell(grid, xy, k, fits, clearance_m, radius_m, cspace, docks_xy[0])
+        docks_rc = tuple(_dock_cell(grid, xy, k, fits, clearance_m, radius_m, cspace, docks_xy[0], zones, keepout_m)
                          for k, xy in enumerate(docks_xy))
     targets = sight = None
     if cleanup is not None:
@@ -153,10 +176,13 @@ def make_workspace(grid: GridMap, depot_xy=None, robot_radius_m: float = 0.0, cl
             raise ParamError(f"{grid.source}: the clean-up is of a {cleanup.target_free.shape} map, not {grid.shape}")
         targets, sight = _cleaned_targets(cleanup.target_free & reachable, depot_rc), cleanup.sight_free
         targets.setflags(write=False)
+    if zones is not None:
+        targets = zone_targets(zones, reachable if targets is None else targets, grid.source,
+                               grid.cell_to_world(depot_rc))
     for array in (reachable, cspace, clearance_m):
         array.setflags(write=False)
     workspace = Workspace(grid, depot_rc, reachable, cspace, radius_m, clearance_m, targets, sight, cleanup,
-                          docks_rc)
+                          docks_rc, zones)
     if workspace.n_unreachable_free:
         log.warning(
             "%s: %d free cells are not reachable from the depot %s and are left out",
@@ -172,9 +198,10 @@ def _robot_radius(value) -> float:
     return float(value)
 
 
-def _dock_cell(grid, xy, k, fits, clearance_m, radius_m, cspace, first_xy) -> tuple[int, int]:
+def _dock_cell(grid, xy, k, fits, clearance_m, radius_m, cspace, first_xy, zones=None,
+               keepout_m=None) -> tuple[int, int]:
     """Robot ``k``'s dock cell: in the map, free, the robot fits, and connected to dock 1."""
-    r, c = _depot_cell(grid, xy, fits, clearance_m, radius_m, f"start {k + 1}")
+    r, c = _depot_cell(grid, xy, fits, clearance_m, radius_m, f"start {k + 1}", zones, keepout_m)
     if not cspace[r, c]:
         raise ParamError(f"{grid.source}: start {k + 1} {tuple(float(v) for v in xy)} (cell {r}, {c}) cannot "
                          f"reach start 1 {tuple(float(v) for v in first_xy)}: they are in different free "
@@ -182,7 +209,8 @@ def _dock_cell(grid, xy, k, fits, clearance_m, radius_m, cspace, first_xy) -> tu
     return r, c
 
 
-def _depot_cell(grid, depot_xy, fits, clearance_m, radius_m, label="depot_xy") -> tuple[int, int]:
+def _depot_cell(grid, depot_xy, fits, clearance_m, radius_m, label="depot_xy", zones=None,
+                keepout_m=None) -> tuple[int, int]:
     try:
         xy = np.asarray(depot_xy, dtype=np.float64)
     except (TypeError, ValueError):
@@ -197,6 +225,8 @@ def _depot_cell(grid, depot_xy, fits, clearance_m, radius_m, label="depot_xy") -
         raise ParamError(f"{where} is outside the {h}x{w} map")
     if not grid.free[r, c]:
         raise ParamError(f"{where} is in a wall or unknown space")
+    if zones is not None:
+        check_start(zones, (r, c), float(keepout_m[r, c]), radius_m, where)
     if not fits[r, c]:
         raise ParamError(
             f"{where} is {float(clearance_m[r, c]):.3g} m from a wall, closer than the robot radius {radius_m:g} m"

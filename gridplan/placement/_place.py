@@ -90,7 +90,7 @@ def place(grid_or_workspace, *, range_m, method, seed, depot=None, robot_radius_
         phase_s=phase_s,
         coverage_target=coverage,
         raw_fraction=done.raw_fraction,
-        n_raw_targets=workspace.n_reachable,
+        n_raw_targets=workspace.n_raw_targets,
         raw_unseen_rc=done.raw_unseen_rc,
     )
 
@@ -150,7 +150,7 @@ def certify_and_repair(state, workspace: Workspace, range_px: float, rng: np.ran
         raw_fraction = 1.0 if cert.n_targets == 0 else n_seen / cert.n_targets
     else:
         start = time.perf_counter()
-        raw = certify(workspace.grid.free, workspace.reachable, guards, range_px, claimed_windows=_claims(state))
+        raw = certify(workspace.grid.free, workspace.raw_targets, guards, range_px, claimed_windows=_claims(state))
         raw_unseen, raw_fraction = raw.unseen_rc, raw.fraction
         phase_s["raw_certify"] = time.perf_counter() - start
     return Certified(guards, cert.n_targets, n_seen, unobservable, n_repair, float(raw_fraction), raw_unseen, phase_s)
