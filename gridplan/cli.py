@@ -72,6 +72,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="fraction of the targets to see, in (0, 1] (default 1; below 1: fewer guards, faster)")
     _cleanup_flags(p)
     p.add_argument("--robot-radius", dest="robot_radius_m", type=_number, help="robot radius in metres (default 0)")
+    _zone_flags(p)
     p.add_argument("--placements", type=_integer, help="placement seeds (default 1)")
     p.add_argument("--routings", type=_integer, help="routing seeds per placement, batched (default 16)")
     p.add_argument("--seed", type=_integer, help="first seed (default 0)")
@@ -117,6 +118,21 @@ def _cleanup_flags(p) -> None:
                         "sight (default 0.02; 0 = off)")
 
 
+def _zone_flags(p) -> None:
+    zone_file = "a Nav2 costmap filter mask (YAML), a GeoJSON file of polygons (world metres) or an image of the map's size"
+    p.add_argument("--keepout", action="append", metavar="FILE",
+                   help=f"cells robots must not enter (no guard, no path; still seen): {zone_file}; repeatable")
+    p.add_argument("--ignore", action="append", metavar="FILE",
+                   help=f"cells that need not be seen (robots may drive there): {zone_file}; repeatable")
+    p.add_argument("--write-keepout", dest="write_keepout", metavar="PATH.yaml",
+                   help="also write the plan's keepout as a Nav2 keepout filter mask (map_server YAML + PGM)")
+
+
+def _zone_overrides(args) -> dict:
+    """Zone flags replace the config's list of the same kind."""
+    return {k: getattr(args, k) for k in ("keepout", "ignore") if getattr(args, k)}
+
+
 def _map_overrides(args) -> dict:
     return {k: getattr(args, k) for k in ("resolution_m", "clean_m", "speck_m2") if getattr(args, k) is not None}
 
@@ -144,6 +160,7 @@ def _plan_params(args):
                  if getattr(args, k) is not None}
     data = base.to_dict() | overrides
     data["map"] = data["map"] | _map_overrides(args)
+    data["zones"] = data["zones"] | _zone_overrides(args)
     return PlanParams.from_dict(data, where="command line")
 
 
@@ -161,6 +178,7 @@ def _summary(plan) -> str:
         f"free cells seen (exact, on the uncleaned map)",
         *([_cleanup_line(plan.map_summary["cleanup"])] if plan.map_summary.get("cleanup", {}).get("clean_m")
           or plan.map_summary.get("cleanup", {}).get("speck_m2") else []),
+        *([_zones_line(plan.zones)] if plan.zones else []),
         *_objective_lines(plan),
     ]
     several = len(set(plan.docks_xy)) > 1
@@ -210,10 +228,21 @@ def _cleanup_line(report: dict) -> str:
             f"transparent")
 
 
+def _zones_line(zones: dict) -> str:
+    """The zones' figures: keepout cells (still targets), what it cuts off, ignored cells."""
+    files = {kind: sum(f["kind"] == kind for f in zones["files"]) for kind in ("keepout", "ignore")}
+    return (f"zones      keepout {files['keepout']} file(s), {zones['keepout_cells']} cells ({zones['keepout_m2']:g} m2; "
+            f"{zones['keepout_target_cells']} still targets), {zones['cut_off_cells']} free cells "
+            f"({zones['cut_off_m2']:g} m2) cut off from the start; ignore {files['ignore']} file(s), "
+            f"{zones['ignore_cells']} cells ({zones['ignore_m2']:g} m2; {zones['ignored_reachable_cells']} "
+            f"reachable cells not targets)")
+
+
 def _cmd_plan(args) -> int:
     with _signals_held():           # OpenCV's and NumPy's extensions load here
         from gridplan.maps import default_map_path, load_map
         from gridplan.outputs import FORMATS, atomic_write, render_files
+        from gridplan.zones import keepout_mask_files, mask_paths
 
     params = _plan_params(args)
     formats = tuple(f.strip() for f in args.format.split(",") if f.strip())
@@ -221,6 +250,10 @@ def _cmd_plan(args) -> int:
     if unknown:
         raise GridplanError(f"unknown output format {unknown[0]!r}; known: {', '.join(FORMATS)}")
     out = _out_dir(args, args.map)
+    if args.write_keepout:
+        mask_paths(args.write_keepout)
+        if not params.zones.keepout:
+            raise GridplanError(f"--write-keepout {args.write_keepout}: the plan has no keepout zone (--keepout FILE)")
     # the map is read before the planner (and JAX) is imported: a bad file is answered at once
     grid = load_map(default_map_path() if args.map is None else Path(args.map),
                     resolution_m=params.map.resolution_m, free_threshold=params.map.free_threshold)
@@ -232,11 +265,18 @@ def _cmd_plan(args) -> int:
     # a stop signal received so far writes nothing
     with _signals_held():
         files = render_files(result, formats)
+    mask_files = {}
+    if args.write_keepout:
+        mask_files = keepout_mask_files(result.grid, result.workspace.zones.keepout, Path(args.write_keepout))
     for name, data in files.items():
         atomic_write(out / name, data)
+    for path, data in mask_files.items():
+        atomic_write(path, data)
     if not args.quiet:
         print(_summary(result))
         print(f"wrote      {out}/ ({', '.join(files)})")
+        if mask_files:
+            print(f"wrote      keepout mask {', '.join(str(p) for p in mask_files)}")
     return 0
 
 

@@ -151,11 +151,29 @@ class PlanParams:
     def from_yaml(cls, path) -> "PlanParams":
         """Load from a YAML config file; errors name the file and the key."""
         data = read_yaml(path, "config file")
-        return cls.from_dict({} if data is None else data, where=str(path))
+        return cls.from_dict(zone_paths_from(path, {} if data is None else data), where=str(path))
 
     def to_dict(self) -> dict:
         """Plain data (for plan.json and config files)."""
         return dataclasses.asdict(self)
+
+
+def zone_paths_from(path, data):
+    """``data`` (a mapping of PlanParams keys read from the file ``path``) with the relative
+    paths of its ``zones`` section made relative to that file's folder.
+
+    >>> zone_paths_from("site/plan.yaml", {"zones": {"keepout": ["keepout.yaml"]}})
+    {'zones': {'keepout': ['site/keepout.yaml']}}
+    """
+    zones = data.get("zones") if isinstance(data, dict) else None
+    if not isinstance(zones, dict):
+        return data
+    folder = Path(path).parent
+    fixed = {kind: [str(folder / v) if isinstance(v, str) and not Path(v).is_absolute() else v
+                    for v in ([paths] if isinstance(paths, str) else paths)]
+             if isinstance(paths, (str, list, tuple)) else paths
+             for kind, paths in zones.items()}
+    return {**data, "zones": fixed}
 
 
 def read_yaml(path, what: str):

@@ -12,6 +12,8 @@ REACHABLE_ALPHA = 0.35
 DROPPED_RGB = (1.0, 0.65, 0.0)      # free cells the clean-up took out of the targets
 SPECK_RGB = (0.85, 0.2, 0.85)       # blocked specks the clean-up made transparent
 RAW_UNSEEN_RGB = (0.9, 0.1, 0.1)    # reachable free cells the guards do not see on the raw map
+IGNORE_RGB = (0.78, 0.78, 0.78)     # ignore zones: cells that need not be seen (gridplan.zones)
+KEEPOUT_RGB = (0.6, 0.0, 0.0)       # the hatching and outline of keepout zones
 SAVE_DPI = 150                      # the dpi of plan.png (``gridplan.outputs``)
 MAP_PX_PER_FIGURE_PX = 2            # the map layer has at most this many pixels per figure pixel
 
@@ -128,6 +130,7 @@ def plot_plan(plan, ax=None):
     from gridplan.maps import load_map
     from gridplan.params import PlanParams
     from gridplan.workspace import make_workspace
+    from gridplan.zones import load_zones
 
     ws = getattr(plan, "workspace", None)   # the planner's own (a plan fresh from gridplan.plan)
     grid = plan.grid if ws is None else ws.grid
@@ -138,12 +141,16 @@ def plot_plan(plan, ax=None):
         data["map"] = {"clean_m": 0.0, "speck_m2": 0.0} | dict(data.get("map") or {})
         params = PlanParams.from_dict(data, where="plan params")
         ws = make_workspace(grid, depot_xy=plan.docks_xy[0], robot_radius_m=params.robot_radius_m,
-                            cleanup=map_cleanup(grid, params))
+                            cleanup=map_cleanup(grid, params), zones=load_zones(grid, params.zones))
     unseen = np.zeros(grid.shape, dtype=bool)
     unseen[tuple(_raw_unseen_rc(plan, grid, ws).T)] = True
-    marks = [(ws.reachable & ~ws.targets, DROPPED_RGB, "not targets (clean-up)")] if ws.cleanup is not None else []
+    marks = [(ws.raw_targets & ~ws.targets, DROPPED_RGB, "not targets (clean-up)")] if ws.cleanup is not None else []
+    if ws.zones is not None and ws.zones.ignore.any():
+        marks.insert(0, (ws.zones.ignore & grid.free, IGNORE_RGB, f"ignore zones ({int(ws.zones.ignore.sum())} cells)"))
     marks.append((unseen, RAW_UNSEEN_RGB, f"unseen on the raw map ({int(unseen.sum())} cells)"))
     ax = plot_map(grid, reachable=ws.targets, marks=marks, ax=ax)
+    if ws.zones is not None and ws.zones.keepout.any():
+        plot_keepout(grid, ws.zones.keepout, ax)
     for k, route in enumerate(plan.robots):
         colour = ROUTE_COLOURS[k % len(ROUTE_COLOURS)]
         if len(route.path_xy):
@@ -164,6 +171,23 @@ def plot_plan(plan, ax=None):
     ax.set_title(f"{len(plan.robots)} robots, range {plan.params['range_m']:g} m, " + _objective_title(plan))
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, framealpha=0.9)
     return ax
+
+
+def plot_keepout(grid, keepout, ax) -> None:
+    """Keepout cells hatched and outlined (at the blocks of ``map_reduction``: a block with any
+    keepout cell is drawn as keepout)."""
+    f = map_reduction(grid.shape, ax)
+    blocks = _block_count(np.asarray(keepout, dtype=bool), f) > 0
+    x0, _, _, y1 = _extent(grid)
+    step = f * grid.resolution_m
+    h, w = blocks.shape
+    padded = np.pad(blocks.astype(np.float32), 1)       # closed outlines at the map's edge
+    xs = x0 + (np.arange(-1, w + 1) + 0.5) * step
+    ys = y1 - (np.arange(-1, h + 1) + 0.5) * step
+    ax.contourf(xs, ys, padded, levels=[0.5, 1.5], colors="none", hatches=["////"], zorder=3)
+    ax.contour(xs, ys, padded, levels=[0.5], colors=[KEEPOUT_RGB], linewidths=0.8, zorder=3)
+    ax.fill([], [], facecolor="none", edgecolor=KEEPOUT_RGB, hatch="////", linewidth=0.8,
+            label=f"keepout ({int(np.count_nonzero(keepout))} cells)")
 
 
 def _objective_title(plan) -> str:

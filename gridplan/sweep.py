@@ -12,6 +12,7 @@ A sweep file (YAML) names maps, ranges, robot counts, methods and seed counts::
     routings: 20                 # routing seeds per placement and robot count, one batched call
     seed: 0
     plan: {robot_radius_m: 0.0, bp: {d_b_m: 1.0}}   # any other PlanParams
+    # plan: {zones: {keepout: [keepout.yaml]}}     # zone files, also relative to the sweep file
 
 One task per (map, range, method, placement seed) places the guards once and solves every
 robot count with all routing seeds batched. Each finished task is written atomically to
@@ -42,7 +43,7 @@ from tqdm.auto import tqdm
 
 from gridplan.errors import GridplanError, ParamError
 from gridplan.outputs import atomic_write
-from gridplan.params import PlanParams, read_yaml
+from gridplan.params import PlanParams, read_yaml, zone_paths_from
 
 log = logging.getLogger(__name__)
 
@@ -118,7 +119,7 @@ class SweepSpec:
             placements=data.get("placements", 20),
             routings=data.get("routings", 20),
             seed=data.get("seed", 0),
-            plan=data.get("plan") or {},
+            plan=zone_paths_from(path, data.get("plan") or {}),
         )
         spec.validate(str(path))
         return spec

@@ -93,8 +93,8 @@ class Workspace:
 
     @property
     def n_dropped_targets(self) -> int:
-        """Reachable free cells that the clean-up took out of the targets."""
-        return self.n_reachable - self.n_targets
+        """Reachable free cells that the clean-up took out of the targets (not the ignored ones)."""
+        return self.n_raw_targets - self.n_targets
 
     @property
     def n_cspace(self) -> int:

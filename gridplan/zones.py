@@ -395,13 +395,18 @@ def keepout_mask_files(grid: GridMap, keepout: np.ndarray, yaml_path) -> dict[Pa
     """A Nav2 keepout filter mask of ``keepout`` on the map's grid: a trinary map_server YAML
     at ``yaml_path`` and its PGM beside it (keepout black = occupied 100, elsewhere white =
     free 0), rendered in memory; ``read_zone`` reads it back to the same cells."""
-    yaml_path = Path(yaml_path)
-    if yaml_path.suffix.lower() not in (".yaml", ".yml"):
-        raise ParamError(f"{yaml_path}: the keepout mask is a map_server YAML: give a .yaml path")
-    pgm_path = yaml_path.with_suffix(".pgm")
+    yaml_path, pgm_path = mask_paths(yaml_path)
     ok, encoded = cv2.imencode(".pgm", np.where(keepout, 0, 255).astype(np.uint8))
     if not ok:
         raise MapError(f"{pgm_path}: could not encode the keepout mask")
     meta = {"image": pgm_path.name, "mode": "trinary", "resolution": grid.resolution_m,
             "origin": list(grid.origin), "negate": 0, "occupied_thresh": 0.65, "free_thresh": 0.196}
     return {pgm_path: encoded.tobytes(), yaml_path: yaml.safe_dump(meta, sort_keys=False).encode()}
+
+
+def mask_paths(yaml_path) -> tuple[Path, Path]:
+    """The YAML and PGM paths of a keepout mask to write; ParamError unless a ``.yaml`` path."""
+    yaml_path = Path(yaml_path)
+    if yaml_path.suffix.lower() not in (".yaml", ".yml"):
+        raise ParamError(f"{yaml_path}: the keepout mask is a map_server YAML: give a .yaml path")
+    return yaml_path, yaml_path.with_suffix(".pgm")
