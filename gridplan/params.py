@@ -86,6 +86,8 @@ class PlanParams:
     the certificate and its repair at the map's own; ``gridplan.coarse``); None: the map's own,
     unless it has more than ``max_cells`` cells (None: never coarser). ``memory_budget_gib``:
     a plan estimated to need more is refused up front (None: no check).
+
+    ``zones`` (ours): keep-out and ignore zone files (``ZoneParams``, ``gridplan.zones``).
     """
 
     range_m: float = 3.0

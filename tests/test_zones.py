@@ -5,6 +5,7 @@ test code of its own (plain NumPy and SciPy, not the planner's): no guard and no
 within the robot radius of a keepout, every independently computed target certified seen.
 """
 import json
+from pathlib import Path
 
 import cv2
 import numpy as np
@@ -20,7 +21,7 @@ from gridplan.plan import plan
 from gridplan.workspace import make_workspace
 from gridplan.zones import keepout_mask_files, load_zones, read_zone
 
-MAP_B = "maps/B.yaml"
+MAP_B = str(Path(__file__).parents[1] / "maps" / "B.yaml")
 RAW = MapParams(clean_m=0.0, speck_m2=0.0)
 
 
@@ -373,3 +374,15 @@ def test_map_b_ignore_lowers_guards_and_is_reported(b_zones, capsys):
     assert [f["format"] for f in data["files"]] == ["geojson", "nav2_mask", "geojson"]
     line = next(s for s in _summary(q).splitlines() if s.startswith("zones"))
     assert f"{data['ignore_cells']} cells" in line and "cut off from the start" in line
+
+
+def test_map_b_keepout_on_a_coarser_planning_grid(tmp_path):
+    """Planned on 0.15 m cells (placement and routes there, certificate at 0.05 m): the routes
+    through the planning grid keep the radius from the keepout too."""
+    keep = _polygon_file(tmp_path / "corridor.geojson", _rect(*CORRIDOR_KEEPOUT))
+    p = plan(MAP_B, PlanParams(robots=2, routings=1, robot_radius_m=RADIUS_M, map=RAW, cell_m=0.15,
+                               zones=ZoneParams(keepout=(str(keep),))))
+    assert p.map_summary["planning"]["factor"] == 3 and p.certificate["fraction"] == 1.0
+    assert _distance_to_rect(p.guards_xy, CORRIDOR_KEEPOUT).min() >= RADIUS_M
+    for robot in p.robots:
+        assert _distance_to_rect(_dense(robot.path_xy), CORRIDOR_KEEPOUT).min() >= RADIUS_M - 1e-9
