@@ -143,6 +143,8 @@ def make_workspace(grid: GridMap, depot_xy=None, robot_radius_m: float = 0.0, cl
     """
     radius_m = _robot_radius(robot_radius_m)
     clearance_m = distance_to_wall_m(grid)
+    if zones is not None and zones.keepout.shape != grid.shape:
+        raise ParamError(f"{grid.source}: the zones are of a {zones.keepout.shape} map, not {grid.shape}")
     keepout_m = None if zones is None else keepout_clearance_m(zones.keepout, grid.resolution_m)
     if zones is not None:
         clearance_m = np.minimum(clearance_m, keepout_m)
@@ -152,7 +154,7 @@ def make_workspace(grid: GridMap, depot_xy=None, robot_radius_m: float = 0.0, cl
     if not fits.any():
         raise MapError(
             f"{grid.source}: the robot (radius {radius_m:g} m) fits nowhere: the widest free space is "
-            f"{float(clearance_m.max()):.3g} m from a wall"
+            f"{float(clearance_m.max()):.3g} m from a wall{'' if zones is None else ' or keepout zone'}"
         )
     docks_xy = None                       # one (x, y) per robot: the first is the depot
     if depot_xy is not None and np.ndim(depot_xy) == 2:

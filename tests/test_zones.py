@@ -138,6 +138,8 @@ def test_mask_other_resolution_and_origin(small, tmp_path):
     np.testing.assert_array_equal(read_zone(grid, path, "ignore").cells, _centre_in_rect(grid, *rect))
     raw = _mask_file(tmp_path / "raw.yaml", np.where(image == 0, 100, 0).astype(np.uint8), res, origin, mode="raw")
     np.testing.assert_array_equal(read_zone(grid, raw, "keepout").cells, _overlap_rect(grid, *rect))
+    negated = _mask_file(tmp_path / "neg.yaml", np.where(image == 0, 255, 0).astype(np.uint8), res, origin, negate=1)
+    np.testing.assert_array_equal(read_zone(grid, negated, "ignore").cells, _centre_in_rect(grid, *rect))
 
 
 def test_image_zone_and_written_mask_round_trip(small, tmp_path):
@@ -386,3 +388,16 @@ def test_map_b_keepout_on_a_coarser_planning_grid(tmp_path):
     assert _distance_to_rect(p.guards_xy, CORRIDOR_KEEPOUT).min() >= RADIUS_M
     for robot in p.robots:
         assert _distance_to_rect(_dense(robot.path_xy), CORRIDOR_KEEPOUT).min() >= RADIUS_M - 1e-9
+
+
+def test_sweep_file_zone_paths(tmp_path, small):
+    """A sweep file's ``plan: {zones: ...}`` reads like a config: paths relative to the file,
+    every combination validated up front."""
+    from gridplan.sweep import SweepSpec
+
+    sweep = tmp_path / "sweeps" / "s.yaml"
+    sweep.parent.mkdir()
+    sweep.write_text(f"maps: [{small['yaml']}]\nranges_m: [2]\nrobots: [2]\nmethods: [bp]\n"
+                     "plan: {zones: {keepout: [k.geojson]}}\n")
+    spec = SweepSpec.from_yaml(sweep)
+    assert spec.plan["zones"]["keepout"] == [str(sweep.parent / "k.geojson")]
