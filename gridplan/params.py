@@ -43,6 +43,29 @@ class MapParams:
         check_speck_m2(self.speck_m2)
 
 
+def _check_paths(name, value) -> tuple[str, ...]:
+    """One path or a list of paths as a tuple of non-empty strings."""
+    paths = (value,) if isinstance(value, (str, Path)) else value
+    if not isinstance(paths, (list, tuple)) or not all(isinstance(v, (str, Path)) and str(v) for v in paths):
+        raise ParamError(f"zones: {name} must be a file path or a list of file paths, got {value!r}")
+    return tuple(str(v) for v in paths)
+
+
+@dataclasses.dataclass(frozen=True)
+class ZoneParams:
+    """Zone files (``gridplan.zones``, ours): ``keepout``, where robots must not go (no guard,
+    no path; still seen unless also ignored), and ``ignore``, what need not be seen. Each a
+    list of file paths (relative to the working directory): a Nav2 costmap filter mask (YAML),
+    a GeoJSON file of polygons in the map's world frame, or an image of the map's size."""
+
+    keepout: tuple[str, ...] = ()
+    ignore: tuple[str, ...] = ()
+
+    def __post_init__(self):
+        for kind in ("keepout", "ignore"):
+            object.__setattr__(self, kind, _check_paths(kind, getattr(self, kind)))
+
+
 @dataclasses.dataclass(frozen=True)
 class PlanParams:
     """What to plan: sensing range, robots, start, method, and how many seeds.
@@ -63,6 +86,8 @@ class PlanParams:
     the certificate and its repair at the map's own; ``gridplan.coarse``); None: the map's own,
     unless it has more than ``max_cells`` cells (None: never coarser). ``memory_budget_gib``:
     a plan estimated to need more is refused up front (None: no check).
+
+    ``zones`` (ours): keep-out and ignore zone files (``ZoneParams``, ``gridplan.zones``).
     """
 
     range_m: float = 3.0
@@ -80,6 +105,7 @@ class PlanParams:
     max_cells: int | None = 6_000_000
     memory_budget_gib: float | None = 8.0
     map: MapParams = MapParams()
+    zones: ZoneParams = ZoneParams()
     rds: RDSParams = RDSParams()
     bp: BPParams = BPParams()
     som: SOMParams = SOMParams()
@@ -127,11 +153,29 @@ class PlanParams:
     def from_yaml(cls, path) -> "PlanParams":
         """Load from a YAML config file; errors name the file and the key."""
         data = read_yaml(path, "config file")
-        return cls.from_dict({} if data is None else data, where=str(path))
+        return cls.from_dict(zone_paths_from(path, {} if data is None else data), where=str(path))
 
     def to_dict(self) -> dict:
         """Plain data (for plan.json and config files)."""
         return dataclasses.asdict(self)
+
+
+def zone_paths_from(path, data):
+    """``data`` (a mapping of PlanParams keys read from the file ``path``) with the relative
+    paths of its ``zones`` section made relative to that file's folder.
+
+    >>> zone_paths_from("site/plan.yaml", {"zones": {"keepout": ["keepout.yaml"]}})
+    {'zones': {'keepout': ['site/keepout.yaml']}}
+    """
+    zones = data.get("zones") if isinstance(data, dict) else None
+    if not isinstance(zones, dict):
+        return data
+    folder = Path(path).parent
+    fixed = {kind: [str(folder / v) if isinstance(v, str) and not Path(v).is_absolute() else v
+                    for v in ([paths] if isinstance(paths, str) else paths)]
+             if isinstance(paths, (str, list, tuple)) else paths
+             for kind, paths in zones.items()}
+    return {**data, "zones": fixed}
 
 
 def read_yaml(path, what: str):

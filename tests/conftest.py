@@ -92,6 +92,8 @@ SLOW_TESTS = frozenset({
     "test_sweep.py::test_sweep_task_error_is_recorded_and_others_finish",
     "test_visibility.py::test_visibility_jit_equals_plain_call",
     "test_visibility.py::test_visibility_numba_equals_jax_and_counts_gains",
+    "test_zones.py::test_map_b_ignore_lowers_guards_and_is_reported",
+    "test_zones.py::test_map_b_keepout_independent_check",
 })
 
 
