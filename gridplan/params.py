@@ -31,16 +31,21 @@ class MapParams:
     (``gridplan.cleanup``, ours): ``clean_m`` the side of the opening of the free space (free
     slivers narrower stop being targets), ``speck_m2`` the area below which blocked islands
     stop blocking sight; 0 turns each off (``clean_m: 0, speck_m2: 0``: the raw map, as
-    published)."""
+    published). ``outside``: the default start may lie outside the building (the largest
+    free component anywhere, as before; ``gridplan.regions``), for outdoor yards; False: in
+    the building when the map has one."""
 
     resolution_m: float | None = None
     free_threshold: float | None = None
     clean_m: float = DEFAULT_CLEAN_M
     speck_m2: float = DEFAULT_SPECK_M2
+    outside: bool = False
 
     def __post_init__(self):
         check_clean_m(self.clean_m)
         check_speck_m2(self.speck_m2)
+        if not isinstance(self.outside, bool):
+            raise ParamError(f"outside must be true or false, got {self.outside!r}")
 
 
 @dataclasses.dataclass(frozen=True)

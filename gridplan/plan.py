@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 from tqdm.auto import tqdm
 
+from gridplan.alerts import plan_warnings
 from gridplan.cleanup import map_cleanup
 from gridplan.coarse import (CoarseGeodesic, CoarsePlan, check_memory, coarse_distances, make_coarse, place_coarse,
                              planning_factor)
@@ -26,6 +27,7 @@ from gridplan.geodesic import distance_matrix
 from gridplan.maps import GridMap, default_map_path, load_map
 from gridplan.params import PlanParams
 from gridplan.placement import place
+from gridplan.regions import region_summary
 from gridplan.result import SCHEMA, Plan, RobotRoute, RunRecord  # noqa: F401  (also importable from here)
 from gridplan.routing import mission_costs, mission_time_s, solve_minmax
 from gridplan.routing.params import RoutingParams
@@ -75,6 +77,7 @@ def _map_summary(grid: GridMap, ws: Workspace, n_unobservable: int) -> dict:
         "unobservable_cells": int(n_unobservable),
         "cspace_cells": int(ws.cspace.sum()),
         "cleanup": cleanup_summary(ws),
+        "region": region_summary(ws.regions, ws.depot_rc),
     }
 
 
@@ -133,7 +136,7 @@ def prepare(map_or_path, params: PlanParams) -> tuple[GridMap, Workspace]:
     check_memory(grid.shape, min(params.range_m / grid.resolution_m, float(np.hypot(*grid.shape))), factor,
                  params.memory_budget_gib, str(grid.source))
     return grid, make_workspace(grid, depot_xy=params.start_xy, robot_radius_m=params.robot_radius_m,
-                                cleanup=map_cleanup(grid, params))
+                                cleanup=map_cleanup(grid, params), outside=params.map.outside)
 
 
 def planning_grid(ws: Workspace, params: PlanParams) -> CoarsePlan | None:
@@ -264,6 +267,9 @@ def plan(map_or_path=None, params: PlanParams | None = None, *, progress: bool =
                    if coarse_routes else "lengths of collision-free polylines at the map's resolution"),
         "certificate": "exact, at the map's resolution, repaired there",
     }
+    warnings = plan_warnings(summary, certificate)
+    for line in warnings:
+        log.warning("%s: %s", grid.source, line)
     return Plan(
         map_summary=summary,
         start_xy=(float(ws.depot_xy[0]), float(ws.depot_xy[1])),
@@ -287,4 +293,5 @@ def plan(map_or_path=None, params: PlanParams | None = None, *, progress: bool =
         grid=grid,
         raw_unseen_rc=placement.raw_unseen_rc,
         workspace=ws,
+        warnings=warnings,
     )

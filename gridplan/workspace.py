@@ -20,6 +20,7 @@ import numpy as np
 from gridplan.cleanup import CleanMap
 from gridplan.errors import MapError, ParamError
 from gridplan.maps import GridMap
+from gridplan.regions import Regions, label_regions
 
 log = logging.getLogger(__name__)
 
@@ -37,7 +38,8 @@ class Workspace:
     sight_free: cells that do not block sight: the raw free cells, plus the clean-up's
     transparent specks. cleanup: the `CleanMap` used, or None.
     docks_rc: each robot's own start cell when they do not share the depot (the first is
-    `depot_rc`; every one in `cspace`), else None.
+    `depot_rc`; every one in `cspace`), else None. regions: the map's free regions
+    (`gridplan.regions`: interior / exterior, the building).
     distance_to_wall_m: distance from each cell centre to the centre of the nearest blocked
     cell, in metres (0 on blocked cells; cells outside the map count as blocked). A robot
     disk on a cell of `cspace` may overlap a wall cell by up to half a cell: add
@@ -54,6 +56,7 @@ class Workspace:
     sight_free: np.ndarray | None = None
     cleanup: CleanMap | None = None
     docks_rc: tuple[tuple[int, int], ...] | None = None
+    regions: Regions | None = None
 
     def __post_init__(self):
         if self.targets is None:
@@ -106,7 +109,8 @@ def distance_to_wall_m(grid: GridMap) -> np.ndarray:
     return distance_px * np.float32(grid.resolution_m)
 
 
-def make_workspace(grid: GridMap, depot_xy=None, robot_radius_m: float = 0.0, cleanup: CleanMap | None = None) -> Workspace:
+def make_workspace(grid: GridMap, depot_xy=None, robot_radius_m: float = 0.0, cleanup: CleanMap | None = None,
+                   outside: bool = False) -> Workspace:
     """The workspace of `grid` for a robot of radius `robot_radius_m` starting at `depot_xy`.
 
     `depot_xy` (x, y) in metres, world frame; the depot is the cell holding it. A sequence of
@@ -114,7 +118,10 @@ def make_workspace(grid: GridMap, depot_xy=None, robot_radius_m: float = 0.0, cl
     lie in the depot's configuration space component, or the error names it). When None,
     the default depot is the cell farthest from any blocked cell within the largest
     8-connected component of the configuration space (free cells at least `robot_radius_m`
-    from the nearest blocked cell); ties go to the first cell in row-major order.
+    from the nearest blocked cell) inside the building (`gridplan.regions`: the largest free
+    region not connected to the image border, where there is one and the robot fits in it),
+    or, with `outside` or no building, anywhere on the map; ties go to the first cell in
+    row-major order.
     Free cells outside the depot's component are counted (`n_unreachable_free`) and logged.
     `cleanup` (from `gridplan.cleanup.clean_map` of `grid.free`) sets the targets and what
     blocks sight; the reachable cells and the configuration space stay those of the raw map.
@@ -137,8 +144,10 @@ def make_workspace(grid: GridMap, depot_xy=None, robot_radius_m: float = 0.0, cl
         docks_xy = tuple(depot_xy) if len(depot_xy) > 1 else None
         depot_xy = depot_xy[0]
     several = docks_xy is not None
+    regions = label_regions(grid, clearance_m / grid.resolution_m)
     if depot_xy is None:
-        depot_rc = _default_depot(fits, clearance_m)
+        building = None if outside or regions.building is None else regions.mask(regions.building)
+        depot_rc = _default_depot(fits, clearance_m, building)
     else:
         depot_rc = _depot_cell(grid, depot_xy, fits, clearance_m, radius_m, "start 1" if several else "depot_xy")
     reachable = _component_of(grid.free, depot_rc)
@@ -156,7 +165,7 @@ def make_workspace(grid: GridMap, depot_xy=None, robot_radius_m: float = 0.0, cl
     for array in (reachable, cspace, clearance_m):
         array.setflags(write=False)
     workspace = Workspace(grid, depot_rc, reachable, cspace, radius_m, clearance_m, targets, sight, cleanup,
-                          docks_rc)
+                          docks_rc, regions)
     if workspace.n_unreachable_free:
         log.warning(
             "%s: %d free cells are not reachable from the depot %s and are left out",
@@ -204,7 +213,11 @@ def _depot_cell(grid, depot_xy, fits, clearance_m, radius_m, label="depot_xy") -
     return r, c
 
 
-def _default_depot(fits: np.ndarray, clearance_m: np.ndarray) -> tuple[int, int]:
+def _default_depot(fits: np.ndarray, clearance_m: np.ndarray, within: np.ndarray | None = None) -> tuple[int, int]:
+    """The cell of most clearance in the largest component of `fits` (of `fits & within`
+    when the robot fits somewhere in `within`)."""
+    if within is not None and (fits & within).any():
+        fits = fits & within
     n, labels, stats, _ = cv2.connectedComponentsWithStats(fits.view(np.uint8), connectivity=8, ltype=cv2.CV_32S)
     largest = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
     score = np.where(labels == largest, clearance_m, -1.0)
