@@ -7,7 +7,9 @@ plan.json schema ``gridplan.plan/1`` (lengths in metres, coordinates in the map'
 ``schema, version, map{source, width_px, height_px, resolution_m, origin, free_cells,
 reachable_cells, unreachable_free_cells, unobservable_cells, cspace_cells, planning{...},
 cleanup{clean_m, speck_m2, clean_px, speck_cells, dropped_free_cells, specks,
-speck_cells_transparent, dropped_target_cells}}, start{x, y},
+speck_cells_transparent, dropped_target_cells}, region{kind (interior | exterior | free), index,
+count, cells, area_m2, share, building, free_m2, left_out_m2, exterior_left_out_m2,
+interior_left_out_m2}}, start{x, y},
 guards[{index, x, y, row, col}], robots[{robot, guards, stops, length_m, time_s, dock{x, y},
 path[[x, y], ...]}], objective{kind (length | time), unit (m | s), and for time: speed_mps,
 dwell_s, longest_s, total_s, lower_bound_s, longest_paper_s}, longest_m, total_m,
@@ -18,7 +20,7 @@ observable_cells, unobservable_cells, reachable_cells (the targets), raw_fractio
 raw_reachable_cells, raw_unseen_cells, method, resolution_m, range_px}, seeds{seed, placement_seed,
 routing_seed, routes_from (som | route_first), placement_seeds, routing_seeds}, params, timings_s,
 runs[{placement_seed, routing_seed, guards, longest_paper_m, longest_m, longest_paper_s,
-longest_s}], note``. Under a time objective (``objective.kind == "time"``) ``time_s`` is each
+longest_s}], note, warnings[str, ...]``. Under a time objective (``objective.kind == "time"``) ``time_s`` is each
 robot's driving time plus its dwell, the bound, the gap and the runs' ``*_s`` are in seconds,
 and ``lower_bound_m``, ``longest_paper_m`` and the runs' ``*_m`` are null; otherwise
 ``time_s`` is null. ``start`` is robot 1's dock; ``dock`` is each robot's own.
@@ -26,7 +28,10 @@ and ``lower_bound_m``, ``longest_paper_m`` and the runs' ``*_m`` are null; other
 ``certificate.fraction`` is of the targets (the cleaned map's; of the observable ones when
 ``target`` is 1); ``raw_fraction`` is what the guards see exactly of the raw map's reachable
 free cells with every blocked cell blocking; ``map.cleanup.dropped_target_cells`` counts the
-reachable free cells that are not targets.
+reachable free cells that are not targets. ``map.region`` is the free region of the start
+(``gridplan.regions.region_summary``: its number by decreasing area among ``count``, the
+building's number or null, the free area left out and the exterior's part of it);
+``warnings`` are ``gridplan.alerts``' lines (empty when none fires).
 """
 from __future__ import annotations
 
@@ -119,6 +124,7 @@ def plan_to_dict(plan) -> dict:
         "timings_s": plan.timings_s,
         "runs": [run.__dict__ for run in plan.runs],
         "note": plan.note,
+        "warnings": list(plan.warnings),
     }
 
 

@@ -83,6 +83,8 @@ class Plan:
     workspace: object | None = dataclasses.field(default=None, repr=False)
     lower_bound_kind: str = "farthest"      # which bound lower_bound_m is (gridplan.routing)
     objective: dict = dataclasses.field(default_factory=lambda: {"kind": "length", "unit": "m"})
+    # what the plan likely leaves out that the user expects covered, each with what to do (gridplan.alerts)
+    warnings: tuple[str, ...] = ()
 
     @property
     def longest_m(self) -> float:
@@ -160,6 +162,7 @@ class Plan:
             note=data.get("note", ""),
             lower_bound_kind=data.get("lower_bound_kind", "farthest"),
             objective=data.get("objective", {"kind": "length", "unit": "m"}),
+            warnings=tuple(data.get("warnings", ())),
             version=data["version"],
         )
 

@@ -1,0 +1,69 @@
+"""Warnings a user cannot miss: a plan that covers less than the user likely thinks.
+
+``plan_warnings`` reads plan.json's own figures (``map`` and ``certificate``) and returns one
+line per rule that fires; each says what to do. The plan keeps them (``Plan.warnings``,
+plan.json ``warnings[]``), logs them and the CLI prints them; the exit status stays 0. A new
+rule is a function of ``(map_summary, certificate)`` returning a line or None, added to
+``RULES``.
+
+>>> cert = {"raw_fraction": 0.5, "raw_reachable_cells": 1000, "raw_unseen_cells": 500, "target": 1.0}
+>>> plan_warnings({"reachable_cells": 1000, "cleanup": {}}, cert)[0][:40]
+'the guards see only 0.5000 of the raw ma'
+"""
+from __future__ import annotations
+
+SMALL_REGION_SHARE = 0.10
+"""The start's region holds less than this fraction of the free area of its kind."""
+DROPPED_TARGETS_SHARE = 0.05
+"""The clean-up takes more than this fraction of the reachable free cells out of the targets."""
+RAW_COVERAGE_MIN = 0.95
+"""The guards see less than this fraction of the raw map's reachable free cells."""
+
+
+def small_region(map_summary: dict, certificate: dict) -> str | None:
+    region = map_summary.get("region")
+    if not region or region["share"] >= SMALL_REGION_SHARE:
+        return None
+    of = "interior (inside the building)" if region["kind"] == "interior" else "map's"
+    return (f"the start's region ({region['kind']} {region['index']} of {region['count']}, "
+            f"{region['area_m2']:,.1f} m2) holds only {region['share']:.1%} of the {of} free area; "
+            f"{region['left_out_m2']:,.0f} m2 are left out: give a start in the main area with --start X,Y "
+            "('gridplan info MAP' lists the regions and a point in each)")
+
+
+def building_left_out(map_summary: dict, certificate: dict) -> str | None:
+    region = map_summary.get("region")
+    if not region or region["kind"] != "exterior" or region["building"] is None:
+        return None
+    return (f"the plan covers the exterior (free space reaching the image border) and leaves out the building, "
+            f"region {region['building']}, which it cannot reach ({region['interior_left_out_m2']:,.0f} m2 inside "
+            "in all): plan the building without --outside, or with --start X,Y inside it")
+
+
+def dropped_targets(map_summary: dict, certificate: dict) -> str | None:
+    cleanup = map_summary.get("cleanup") or {}
+    dropped, reachable = cleanup.get("dropped_target_cells", 0), map_summary.get("reachable_cells", 0)
+    if not reachable or dropped <= DROPPED_TARGETS_SHARE * reachable:
+        return None
+    return (f"the clean-up took {dropped} of the {reachable} reachable free cells ({dropped / reachable:.1%}) "
+            f"out of the targets (free slivers narrower than {cleanup.get('clean_m', 0):g} m): --clean 0 "
+            "keeps every reachable cell a target")
+
+
+def low_raw_coverage(map_summary: dict, certificate: dict) -> str | None:
+    raw = certificate.get("raw_fraction", 1.0)
+    if raw >= RAW_COVERAGE_MIN:
+        return None
+    advice = "--clean 0 --speck 0 plans on the raw map"
+    if certificate.get("target", 1.0) < 1.0:
+        advice = f"--coverage 1 sees every target (now {certificate['target']:g}); " + advice
+    return (f"the guards see only {raw:.4f} of the raw map's {certificate['raw_reachable_cells']} reachable "
+            f"free cells ({certificate['raw_unseen_cells']} unseen, below {RAW_COVERAGE_MIN:g}): {advice}")
+
+
+RULES = (small_region, building_left_out, dropped_targets, low_raw_coverage)
+
+
+def plan_warnings(map_summary: dict, certificate: dict) -> tuple[str, ...]:
+    """The lines of the rules in ``RULES`` that fire on a plan's ``map`` and ``certificate``."""
+    return tuple(line for rule in RULES if (line := rule(map_summary, certificate)) is not None)
