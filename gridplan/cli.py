@@ -115,10 +115,14 @@ def _cleanup_flags(p) -> None:
     p.add_argument("--speck", dest="speck_m2", type=_number,
                    help="scan clean-up: blocked islands smaller than this many square metres stop blocking "
                         "sight (default 0.02; 0 = off)")
+    p.add_argument("--outside", action="store_const", const=True, default=None,
+                   help="the default start may lie outside the building (the largest free region anywhere), "
+                        "for outdoor yards; without it, a drawn plan's building is planned")
 
 
 def _map_overrides(args) -> dict:
-    return {k: getattr(args, k) for k in ("resolution_m", "clean_m", "speck_m2") if getattr(args, k) is not None}
+    return {k: getattr(args, k) for k in ("resolution_m", "clean_m", "speck_m2", "outside")
+            if getattr(args, k) is not None}
 
 
 def _formats():
@@ -150,6 +154,8 @@ def _plan_params(args):
 def _summary(plan) -> str:
     import numpy as np
 
+    from gridplan.regions import region_line
+
     lines = [
         f"map        {plan.map_summary['source']} ({plan.map_summary['width_px']}x{plan.map_summary['height_px']} px, "
         f"{plan.map_summary['resolution_m']:g} m/px)",
@@ -161,6 +167,7 @@ def _summary(plan) -> str:
         f"free cells seen (exact, on the uncleaned map)",
         *([_cleanup_line(plan.map_summary["cleanup"])] if plan.map_summary.get("cleanup", {}).get("clean_m")
           or plan.map_summary.get("cleanup", {}).get("speck_m2") else []),
+        *([f"region     {region_line(plan.map_summary['region'])}"] if "region" in plan.map_summary else []),
         *_objective_lines(plan),
     ]
     several = len(set(plan.docks_xy)) > 1
@@ -180,6 +187,7 @@ def _summary(plan) -> str:
     lines.append("time       " + ", ".join(f"{k[:-2]} {v:.2f} s" for k, v in stages.items()) + compile_note)
     if plan.note:
         lines.append(f"note       {plan.note}")
+    lines += [f"warning    {line}" for line in plan.warnings]
     return "\n".join(lines)
 
 
@@ -237,6 +245,8 @@ def _cmd_plan(args) -> int:
     if not args.quiet:
         print(_summary(result))
         print(f"wrote      {out}/ ({', '.join(files)})")
+    for line in result.warnings if args.quiet else ():
+        print(f"gridplan: warning: {line}", file=sys.stderr)
     return 0
 
 
@@ -254,13 +264,14 @@ def _cmd_info(args) -> int:
         from gridplan.maps import load_map
         from gridplan.outputs import atomic_write
         from gridplan.params import MapParams, PlanParams
-        from gridplan.plot import DROPPED_RGB, SPECK_RGB, plot_map
+        from gridplan.plot import DROPPED_RGB, SPECK_RGB, plot_map, plot_region_numbers
         from gridplan.workspace import make_workspace
 
     map_params = MapParams(**_map_overrides(args))
     grid = load_map(args.map, resolution_m=map_params.resolution_m)
     cleanup = map_cleanup(grid, PlanParams(map=map_params))
-    ws = make_workspace(grid, depot_xy=args.start_xy, robot_radius_m=args.robot_radius_m, cleanup=cleanup)
+    ws = make_workspace(grid, depot_xy=args.start_xy, robot_radius_m=args.robot_radius_m, cleanup=cleanup,
+                        outside=map_params.outside)
     unknown = int(grid.unknown.sum()) if grid.unknown is not None else 0
     n_components = int(label(grid.free, connectivity=2).max())
     H, W = grid.shape
@@ -271,6 +282,7 @@ def _cmd_info(args) -> int:
     print(f"components   {n_components} free components (8-connected)")
     print(f"start        ({ws.depot_xy[0]:.2f}, {ws.depot_xy[1]:.2f}) m = cell {tuple(int(v) for v in ws.depot_rc)}"
           f"{'' if args.start_xy else ' (default: farthest from walls in the largest component)'}")
+    print(*_region_lines(ws), sep="\n")
     print(f"reachable    {ws.n_reachable} cells; {ws.n_unreachable_free} free cells unreachable from the start")
     marks = []
     if cleanup is None:
@@ -286,9 +298,10 @@ def _cmd_info(args) -> int:
                  (cleanup.specks, SPECK_RGB, f"transparent specks ({cleanup.n_specks})")]
     fig, ax = plt.subplots(figsize=(10, 10 * H / max(W, 1) + 0.5))
     plot_map(grid, reachable=ws.targets, start_xy=ws.depot_xy, marks=marks, ax=ax)
-    ax.set_title(f"{Path(str(grid.source)).name}: targets tinted" + (", clean-up marked" if marks else ""))
-    if marks:
-        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, framealpha=0.9)
+    plot_region_numbers(ax, ws.regions, INFO_REGIONS)
+    ax.set_title(f"{Path(str(grid.source)).name}: targets tinted, regions numbered"
+                 + (", clean-up marked" if marks else ""))
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, framealpha=0.9)
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=120, bbox_inches="tight")
     plt.close(fig)
@@ -296,6 +309,29 @@ def _cmd_info(args) -> int:
     atomic_write(out, buf.getvalue())
     print(f"wrote        {out}")
     return 0
+
+
+INFO_REGIONS = 12   # the free regions `gridplan info` lists and numbers, the largest first
+
+
+def _region_lines(ws) -> list[str]:
+    """`gridplan info`'s list of the largest free regions: kind, area, a point inside (metres)."""
+    from gridplan.regions import region_line, region_summary
+
+    regions = ws.regions
+    building = f"building: region {regions.building}" if regions.building else (
+        "no building (no interior region holds 5 % of the free area)" if regions.classified
+        else "not classified (the map has unknown cells)")
+    lines = [f"regions      {len(regions.regions)} free regions (8-connected), {building}",
+             f"planned      {region_line(region_summary(regions, ws.depot_rc))}"]
+    start = regions.region_of(ws.depot_rc).index
+    for r in regions.regions[:INFO_REGIONS]:
+        lines.append(f"  region {r.index:<4} {r.kind:<9} {r.area_m2:12,.2f} m2  point ({r.point_xy[0]:.2f}, "
+                     f"{r.point_xy[1]:.2f}){'  <- start' if r.index == start else ''}")
+    rest = regions.regions[INFO_REGIONS:]
+    if rest:
+        lines.append(f"  and {len(rest)} smaller regions, {sum(r.area_m2 for r in rest):,.2f} m2 in all")
+    return lines
 
 
 def _cmd_sweep(args) -> int:

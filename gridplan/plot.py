@@ -183,3 +183,18 @@ def _raw_unseen_rc(plan, grid, ws) -> np.ndarray:
 
     range_px = plan.certificate.get("range_px", plan.params["range_m"] / grid.resolution_m)
     return certify(grid.free, ws.reachable, plan.guards_rc, range_px).unseen_rc
+
+
+REGION_COLOURS = {"interior": "#1f5fbf", "exterior": "#c05a00", "free": "#333333"}
+
+
+def plot_region_numbers(ax, regions, count: int) -> None:
+    """The numbers of the ``count`` largest free regions (``gridplan.regions``) at their points,
+    coloured by kind (interior blue, exterior orange), so a user can pick a start in one."""
+    for region in regions.regions[:count]:
+        ax.annotate(str(region.index), region.point_xy, ha="center", va="center", fontsize=9, weight="bold",
+                    color="white", zorder=7,
+                    bbox={"boxstyle": "circle,pad=0.25", "fc": REGION_COLOURS[region.kind], "ec": "black", "lw": 0.5})
+    for kind, colour in REGION_COLOURS.items():
+        if any(r.kind == kind for r in regions.regions[:count]):
+            ax.plot([], [], "o", color=colour, label=f"{kind} region (number)")
