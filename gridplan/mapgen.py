@@ -274,3 +274,86 @@ def _is_number(value) -> bool:
 def _positive(value, name) -> None:
     if not _is_number(value) or value <= 0:
         raise ParamError(f"{name} must be a finite number > 0, got {value!r}")
+
+
+@dataclasses.dataclass(frozen=True)
+class DrawingSpec:
+    """A line drawing of a floor plan as an architectural tool exports it: the `building`
+    (an office floor, closed outer wall, doors between its rooms) on a white page with a white
+    `margin_m` on every side, a closed fixture symbol (a square outline of side `fixture_m`,
+    white inside) in one of its rooms, and a scale bar (a closed outline `scale_bar_m` long) in
+    the bottom margin (0: none). Outside and inside are both white (free), as in the drawings.
+    `entrance`: a door in the left outer wall onto the first corridor or hall (the building is
+    then joined to the page around it)."""
+
+    building: OfficeSpec = OfficeSpec(width_m=16.0, height_m=10.0, layout="RCR", resolution_m=0.1)
+    margin_m: float = 10.0
+    fixture_m: float = 1.2
+    scale_bar_m: float = 5.0
+    entrance: bool = False
+
+    def footprint_px(self) -> tuple[int, int, int, int]:
+        """(r0, r1, c0, c1) of the building's outer wall on the page: rows r0:r1, cols c0:c1."""
+        res = self.building.resolution_m
+        m, h, w = (int(round(v / res)) for v in (self.margin_m, self.building.height_m, self.building.width_m))
+        return m, m + h, m, m + w
+
+
+def generate_drawing(spec: DrawingSpec = DrawingSpec(), *, seed: int = 0) -> GridMap:
+    """A `GridMap` of a line drawing (`DrawingSpec`): the building drawn from `spec.building`
+    and `seed`, its fixture symbol placed at random (same seed, same map).
+
+    >>> spec = DrawingSpec()
+    >>> generate_drawing(spec, seed=1).shape, spec.footprint_px()
+    ((300, 360), (100, 200, 100, 260))
+    """
+    if isinstance(seed, bool) or not isinstance(seed, Integral):
+        raise ParamError(f"seed must be an integer, got {seed!r}")
+    for name in ("margin_m", "fixture_m"):
+        _positive(getattr(spec, name), name)
+    if not _is_number(spec.scale_bar_m) or spec.scale_bar_m < 0:
+        raise ParamError(f"scale_bar_m must be a number >= 0, got {spec.scale_bar_m!r}")
+    rng = np.random.default_rng(seed)
+    plan = _Plan(spec.building, rng)
+    building = plan.draw()
+    wall_px = plan.wall_px
+    _fixture(building, plan.px(spec.fixture_m), wall_px, rng)
+    if spec.entrance:
+        r0, r1 = plan.rows[next(i for i, s in enumerate(plan.stripes) if s.kind != "rooms")]
+        top = (r0 + r1 - plan.door_px) // 2
+        building[top:top + plan.door_px, :plan.outer_px] = True
+    r0, r1, c0, c1 = spec.footprint_px()
+    page = np.ones((r1 + r0, c1 + c0), dtype=bool)
+    page[r0:r1, c0:c1] = building
+    bar_px = plan.px(spec.scale_bar_m)
+    if bar_px:
+        height_px = max(3 * wall_px, plan.px(0.4))
+        top = r1 + (r0 - height_px) // 2
+        if bar_px + 2 > c1 - c0 or height_px + 2 > r0:
+            raise ParamError(f"scale_bar_m={spec.scale_bar_m:g} does not fit in the margin under the building")
+        _outline(page, top, top + height_px, c0, c0 + bar_px, wall_px)
+    grid = GridMap(free=page, resolution_m=spec.building.resolution_m,
+                   source=f"generated drawing (seed {seed}, {spec.building.width_m:g} x {spec.building.height_m:g} m "
+                          f"building, {spec.margin_m:g} m margin)")
+    log.info("generated %r", grid)
+    return grid
+
+
+def _outline(free: np.ndarray, r0: int, r1: int, c0: int, c1: int, wall_px: int) -> None:
+    """Block the `wall_px` wide outline of the box rows r0:r1, cols c0:c1 (its inside stays)."""
+    free[r0:r1, c0:c1] = False
+    free[r0 + wall_px:r1 - wall_px, c0 + wall_px:c1 - wall_px] = True
+
+
+def _fixture(building: np.ndarray, side_px: int, wall_px: int, rng: np.random.Generator) -> None:
+    """A closed square outline of `side_px` in a free place of `building`, a cell off any wall."""
+    import cv2
+
+    size = side_px + 2
+    room = cv2.erode(building.view(np.uint8), np.ones((size, size), np.uint8), anchor=(0, 0),
+                     borderType=cv2.BORDER_CONSTANT, borderValue=0)
+    corners = np.argwhere(room[: building.shape[0] - size + 1, : building.shape[1] - size + 1])
+    if side_px <= 2 * wall_px or not len(corners):
+        raise ParamError(f"fixture_m: a {side_px}-cell fixture fits in no room of the building")
+    r, c = corners[int(rng.integers(len(corners)))] + 1
+    _outline(building, r, r + side_px, c, c + side_px, wall_px)
