@@ -24,11 +24,11 @@ def small_region(map_summary: dict, certificate: dict) -> str | None:
     region = map_summary.get("region")
     if not region or region["share"] >= SMALL_REGION_SHARE:
         return None
-    of = "interior (inside the building)" if region["kind"] == "interior" else "map's"
+    of = "inside buildings (interior regions)" if region["kind"] == "interior" else "of the map"
     return (f"the start's region ({region['kind']} {region['index']} of {region['count']}, "
-            f"{region['area_m2']:,.1f} m2) holds only {region['share']:.1%} of the {of} free area; "
-            f"{region['left_out_m2']:,.0f} m2 are left out: give a start in the main area with --start X,Y "
-            "('gridplan info MAP' lists the regions and a point in each)")
+            f"{region['area_m2']:,.1f} m2) holds only {region['share']:.2%} of the free area {of}; "
+            f"{region['left_out_m2']:,.0f} m2 of free space are left out: give a start in the main area with "
+            "--start X,Y ('gridplan info MAP' lists the regions and a point in each)")
 
 
 def building_left_out(map_summary: dict, certificate: dict) -> str | None:

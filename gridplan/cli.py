@@ -281,7 +281,7 @@ def _cmd_info(args) -> int:
     print(f"cells        {int(grid.free.sum())} free, {unknown} unknown, {H * W - int(grid.free.sum()) - unknown} blocked")
     print(f"components   {n_components} free components (8-connected)")
     print(f"start        ({ws.depot_xy[0]:.2f}, {ws.depot_xy[1]:.2f}) m = cell {tuple(int(v) for v in ws.depot_rc)}"
-          f"{'' if args.start_xy else ' (default: farthest from walls in the largest component)'}")
+          f"{'' if args.start_xy else f' (default: farthest from walls in {_default_start_where(ws, map_params)})'}")
     print(*_region_lines(ws), sep="\n")
     print(f"reachable    {ws.n_reachable} cells; {ws.n_unreachable_free} free cells unreachable from the start")
     marks = []
@@ -309,6 +309,13 @@ def _cmd_info(args) -> int:
     atomic_write(out, buf.getvalue())
     print(f"wrote        {out}")
     return 0
+
+
+def _default_start_where(ws, map_params) -> str:
+    building = ws.regions.building
+    if building is not None and not map_params.outside and ws.regions.region_of(ws.depot_rc).index == building:
+        return f"the building, region {building}"
+    return "the largest component"
 
 
 INFO_REGIONS = 12   # the free regions `gridplan info` lists and numbers, the largest first

@@ -63,7 +63,8 @@ def test_cli_plan_default_map_writes_every_file(tmp_path, capsys):
     code, stdout, stderr = _run(["plan", "--out", str(out), "--routings", "4", "--robots", "3"], capsys)
     assert code == 0, stderr
     assert "longest" in stdout and "coverage   1.0000" in stdout
-    _check_outputs(out, robots=3)
+    assert "region     interior 1 of 1, 2,383 m2" in stdout and "warning" not in stdout   # silent on map A
+    assert _check_outputs(out, robots=3)["warnings"] == []
     assert _png_colours(out / "plan.png") >= 3  # the map plus coloured routes
 
 
