@@ -28,7 +28,6 @@ import dataclasses
 
 import cv2
 import numpy as np
-from scipy import ndimage
 
 from gridplan.maps import GridMap
 
@@ -104,14 +103,25 @@ def label_regions(grid: GridMap, clearance_px: np.ndarray | None = None) -> Regi
     labels.setflags(write=False)
     classified = grid.unknown is None or not grid.unknown.any()
     border = np.unique(np.concatenate([labels[0], labels[-1], labels[:, 0], labels[:, -1]]))
-    points = ndimage.maximum_position(clearance_px, labels, index=np.arange(1, n))
+    points = _first_maxima(clearance_px, labels, n - 1)
     regions = []
-    for k, (cells, rc) in enumerate(zip(areas[order].tolist(), points), start=1):
+    border = set(border.tolist())
+    for k, (cells, rc, xy) in enumerate(zip(areas[order].tolist(), points.tolist(),
+                                            grid.cell_to_world(points).tolist()), start=1):
         kind = "free" if not classified else "exterior" if k in border else "interior"
-        rc = (int(rc[0]), int(rc[1]))
-        xy = grid.cell_to_world(rc)
-        regions.append(Region(k, kind, int(cells), cells * grid.resolution_m ** 2, rc, (float(xy[0]), float(xy[1]))))
+        regions.append(Region(k, kind, int(cells), cells * grid.resolution_m ** 2, tuple(rc), tuple(xy)))
     return Regions(labels, tuple(regions), classified, _building(regions, grid.n_free), grid.resolution_m)
+
+
+def _first_maxima(values: np.ndarray, labels: np.ndarray, n: int) -> np.ndarray:
+    """(n, 2) cells: for each label 1..n the first cell in row-major order holding its maximum
+    of ``values`` (the default start's tie rule, ``gridplan.workspace``)."""
+    best = np.full(n + 1, -np.inf, dtype=values.dtype)
+    np.maximum.at(best, labels.ravel(), values.ravel())      # scipy.ndimage.maximum: 30x slower here
+    best[0] = np.inf                                         # blocked cells: label 0, never a maximum
+    flat = np.flatnonzero(values == best[labels])
+    _, first = np.unique(labels.ravel()[flat], return_index=True)
+    return np.stack(np.unravel_index(flat[first], labels.shape), axis=1)
 
 
 def _building(regions: list[Region], n_free: int) -> int | None:
