@@ -326,9 +326,15 @@ def _region_lines(ws) -> list[str]:
     from gridplan.regions import region_line, region_summary
 
     regions = ws.regions
-    building = f"building: region {regions.building}" if regions.building else (
-        "no building (no interior region holds 5 % of the free area)" if regions.classified
-        else "not classified (the map has unknown cells)")
+    if not regions.classified:
+        building = "not classified (the map has unknown cells)"
+    elif regions.building is not None:
+        building = f"building: region {regions.building}"
+    elif not regions.cells_of("exterior"):
+        building = "no exterior (no free cell on the image border)"
+    else:
+        building = "no building (no interior region holds 5 % of the free cells and 4 m2)"
+
     lines = [f"regions      {len(regions.regions)} free regions (8-connected), {building}",
              f"planned      {region_line(region_summary(regions, ws.depot_rc))}"]
     start = regions.region_of(ws.depot_rc).index

@@ -162,13 +162,17 @@ def region_summary(regions: Regions, rc) -> dict:
 def region_line(summary: dict) -> str:
     """The summary's words for ``map.region``: ``interior 2 of 7, 2,100 m2; exterior 1,650 m2 left out;
     other interior 3.2 m2 left out`` (an unclassified map: ``other regions``)."""
-    words = f"{summary['kind']} {summary['index']} of {summary['count']}, {summary['area_m2']:,.0f} m2"
+    words = f"{summary['kind']} {summary['index']} of {summary['count']}, {_m2(summary['area_m2'])} m2"
     exterior, interior = summary["exterior_left_out_m2"], summary["interior_left_out_m2"]
-    if exterior > 0:
-        words += f"; exterior {exterior:,.0f} m2 left out"
-    if interior > 0:
-        words += f"; {'other ' if summary['kind'] == 'interior' else ''}interior {interior:,.1f} m2 left out"
+    for kind, area_m2 in (("exterior", exterior), ("interior", interior)):
+        if area_m2 > 0:
+            words += f"; {'other ' if summary['kind'] == kind else ''}{kind} {_m2(area_m2)} m2 left out"
     others = summary["left_out_m2"] - exterior - interior
     if others > 1e-9:
-        words += f"; other regions {others:,.1f} m2 left out"
+        words += f"; other regions {_m2(others)} m2 left out"
     return words
+
+
+def _m2(area_m2: float) -> str:
+    """An area for people: ``1,650`` from 10 m^2 up, ``3.2`` below."""
+    return f"{area_m2:,.0f}" if area_m2 >= 10 else f"{area_m2:.1f}"

@@ -10,7 +10,7 @@ from gridplan.cli import main
 from gridplan.mapgen import DrawingSpec, generate_drawing
 from gridplan.maps import GridMap, load_map, save_map
 from gridplan.params import MapParams, PlanParams
-from gridplan.plan import _map_summary, plan, prepare
+from gridplan.plan import Plan, _map_summary, plan, prepare
 
 SPEC = DrawingSpec()
 FAST = PlanParams(range_m=3.0, robots=2, routings=2)
@@ -99,6 +99,7 @@ def test_cli_start_in_a_fixture_symbol_warns_and_exits_0(drawing, tmp_path, caps
     assert len(data["warnings"]) == 1 and "the start's region" in data["warnings"][0]
     assert f"warning    {data['warnings'][0]}" in stdout.splitlines()
     assert f"region     interior {fixture.index} of 4" in stdout
+    assert Plan.load(out).warnings == tuple(data["warnings"])
 
 
 def test_cli_quiet_prints_warnings_on_stderr(tmp_path, capsys):

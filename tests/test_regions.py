@@ -60,7 +60,7 @@ def test_a_map_with_unknown_cells_is_not_classified():
     assert {r.kind for r in regions.regions} == {"free"}
     summary = region_summary(regions, (0, 0))
     assert summary["kind"] == "free" and summary["share"] == pytest.approx(500 / 824, abs=1e-6)
-    assert region_line(summary) == "free 1 of 2, 500 m2; other regions 324.0 m2 left out"
+    assert region_line(summary) == "free 1 of 2, 500 m2; other regions 324 m2 left out"
 
 
 def test_default_start_in_the_building_unless_outside():
