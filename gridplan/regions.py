@@ -102,10 +102,9 @@ def label_regions(grid: GridMap, clearance_px: np.ndarray | None = None) -> Regi
     labels = relabel[labels]
     labels.setflags(write=False)
     classified = grid.unknown is None or not grid.unknown.any()
-    border = np.unique(np.concatenate([labels[0], labels[-1], labels[:, 0], labels[:, -1]]))
+    border = set(np.unique(np.concatenate([labels[0], labels[-1], labels[:, 0], labels[:, -1]])).tolist())
     points = _first_maxima(clearance_px, labels, n - 1)
     regions = []
-    border = set(border.tolist())
     for k, (cells, rc, xy) in enumerate(zip(areas[order].tolist(), points.tolist(),
                                             grid.cell_to_world(points).tolist()), start=1):
         kind = "free" if not classified else "exterior" if k in border else "interior"
