@@ -84,6 +84,8 @@ class Plan:
     lower_bound_kind: str = "farthest"      # which bound lower_bound_m is (gridplan.routing)
     objective: dict = dataclasses.field(default_factory=lambda: {"kind": "length", "unit": "m"})
     zones: dict | None = None               # plan.json ``zones`` (gridplan.zones.zones_summary), None without
+    # what the plan likely leaves out that the user expects covered, each with what to do (gridplan.alerts)
+    warnings: tuple[str, ...] = ()
 
     @property
     def longest_m(self) -> float:
@@ -161,6 +163,7 @@ class Plan:
             note=data.get("note", ""),
             lower_bound_kind=data.get("lower_bound_kind", "farthest"),
             objective=data.get("objective", {"kind": "length", "unit": "m"}),
+            warnings=tuple(data.get("warnings", ())),
             version=data["version"],
             zones=data.get("zones"),
         )

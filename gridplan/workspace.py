@@ -20,6 +20,7 @@ import numpy as np
 from gridplan.cleanup import CleanMap
 from gridplan.errors import MapError, ParamError
 from gridplan.maps import GridMap
+from gridplan.regions import Regions, label_regions
 from gridplan.zones import Zones, check_start, keepout_clearance_m, reachable_cells, zone_targets
 
 log = logging.getLogger(__name__)
@@ -44,6 +45,8 @@ class Workspace:
     joined to it, the configuration space keeps the robot radius from the keepout's squares, and
     `distance_to_wall_m` is the smaller of that and the keepout clearance; ignored cells are no
     targets.
+    `depot_rc`; every one in `cspace`), else None. regions: the map's free regions
+    (`gridplan.regions`: interior / exterior, the building).
     distance_to_wall_m: distance from each cell centre to the centre of the nearest blocked
     cell, in metres (0 on blocked cells; cells outside the map count as blocked). A robot
     disk on a cell of `cspace` may overlap a wall cell by up to half a cell: add
@@ -61,6 +64,7 @@ class Workspace:
     cleanup: CleanMap | None = None
     docks_rc: tuple[tuple[int, int], ...] | None = None
     zones: Zones | None = None
+    regions: Regions | None = None
 
     def __post_init__(self):
         if self.targets is None:
@@ -123,7 +127,7 @@ def distance_to_wall_m(grid: GridMap) -> np.ndarray:
 
 
 def make_workspace(grid: GridMap, depot_xy=None, robot_radius_m: float = 0.0, cleanup: CleanMap | None = None,
-                   zones: Zones | None = None) -> Workspace:
+                   zones: Zones | None = None, outside: bool = False) -> Workspace:
     """The workspace of `grid` for a robot of radius `robot_radius_m` starting at `depot_xy`.
 
     `depot_xy` (x, y) in metres, world frame; the depot is the cell holding it. A sequence of
@@ -131,7 +135,10 @@ def make_workspace(grid: GridMap, depot_xy=None, robot_radius_m: float = 0.0, cl
     lie in the depot's configuration space component, or the error names it). When None,
     the default depot is the cell farthest from any blocked cell within the largest
     8-connected component of the configuration space (free cells at least `robot_radius_m`
-    from the nearest blocked cell); ties go to the first cell in row-major order.
+    from the nearest blocked cell) inside the building (`gridplan.regions`: the largest free
+    region not connected to the image border, where there is one and the robot fits in it),
+    or, with `outside` or no building, anywhere on the map; ties go to the first cell in
+    row-major order.
     Free cells outside the depot's component are counted (`n_unreachable_free`) and logged.
     `cleanup` (from `gridplan.cleanup.clean_map` of `grid.free`) sets the targets and what
     blocks sight; the reachable cells and the configuration space stay those of the raw map.
@@ -161,8 +168,10 @@ def make_workspace(grid: GridMap, depot_xy=None, robot_radius_m: float = 0.0, cl
         docks_xy = tuple(depot_xy) if len(depot_xy) > 1 else None
         depot_xy = depot_xy[0]
     several = docks_xy is not None
+    regions = label_regions(grid, clearance_m / grid.resolution_m)
     if depot_xy is None:
-        depot_rc = _default_depot(fits, clearance_m)
+        building = None if outside or regions.building is None else regions.mask(regions.building)
+        depot_rc = _default_depot(fits, clearance_m, building)
     else:
         depot_rc = _depot_cell(grid, depot_xy, fits, clearance_m, radius_m, "start 1" if several else "depot_xy",
                                zones, keepout_m)
@@ -184,7 +193,7 @@ def make_workspace(grid: GridMap, depot_xy=None, robot_radius_m: float = 0.0, cl
     for array in (reachable, cspace, clearance_m):
         array.setflags(write=False)
     workspace = Workspace(grid, depot_rc, reachable, cspace, radius_m, clearance_m, targets, sight, cleanup,
-                          docks_rc, zones)
+                          docks_rc, zones, regions)
     if workspace.n_unreachable_free:
         log.warning(
             "%s: %d free cells are not reachable from the depot %s and are left out",
@@ -236,7 +245,11 @@ def _depot_cell(grid, depot_xy, fits, clearance_m, radius_m, label="depot_xy", z
     return r, c
 
 
-def _default_depot(fits: np.ndarray, clearance_m: np.ndarray) -> tuple[int, int]:
+def _default_depot(fits: np.ndarray, clearance_m: np.ndarray, within: np.ndarray | None = None) -> tuple[int, int]:
+    """The cell of most clearance in the largest component of `fits` (of `fits & within`
+    when the robot fits somewhere in `within`)."""
+    if within is not None and (fits & within).any():
+        fits = fits & within
     n, labels, stats, _ = cv2.connectedComponentsWithStats(fits.view(np.uint8), connectivity=8, ltype=cv2.CV_32S)
     largest = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
     score = np.where(labels == largest, clearance_m, -1.0)

@@ -58,6 +58,9 @@ def pytest_generate_tests(metafunc):
 # that a new measurement re-marks them in one place. Kept fast on purpose though slower: one
 # plan through every stage (test_plan.py) and one command writing every file (test_cli.py).
 SLOW_TESTS = frozenset({
+    "test_alerts.py::test_cli_info_lists_regions_with_a_point_inside_each",
+    "test_alerts.py::test_default_plan_lies_inside_the_building",
+    "test_alerts.py::test_outside_plans_the_exterior_and_warns_that_the_building_is_left_out",
     "test_bad_input.py::test_range_larger_than_the_map_works_with_few_guards",
     "test_bitset.py::test_bitset_ops_match_boolean_arrays",
     "test_cleanup.py::test_defaults_leave_a_drawn_plan_unchanged",
