@@ -165,9 +165,15 @@ def _summary(plan) -> str:
     ]
     several = len(set(plan.docks_xy)) > 1
     for k, (r, dock) in enumerate(zip(plan.robots, plan.docks_xy)):
+        if not r.guards:
+            continue
         minutes = "" if r.time_s is None else f"  {r.time_s / 60:7.2f} min"
         at = f"  from ({dock[0]:.2f}, {dock[1]:.2f})" if several else ""
         lines.append(f"robot {k + 1:<4} {r.length_m:8.2f} m  {len(r.guards):4d} stops{minutes}{at}")
+    idle = [k + 1 for k, r in enumerate(plan.robots) if not r.guards]
+    if idle:    # one line for all of them (there may be 100000)
+        lines.append(f"idle       {len(idle)} robot{'s' if len(idle) > 1 else ''} ({_number_ranges(idle)}) "
+                     f"stay at {'their docks' if several else 'the depot'}, 0 m")
     timed = plan.objective.get("kind") == "time"
     longest = np.array([run.longest_s if timed else run.longest_m for run in plan.runs])
     unit = "s" if timed else "m"
@@ -181,6 +187,22 @@ def _summary(plan) -> str:
     if plan.note:
         lines.append(f"note       {plan.note}")
     return "\n".join(lines)
+
+
+def _number_ranges(numbers: list[int], most: int = 4) -> str:
+    """Ascending robot numbers as ranges, the first ``most`` of them.
+
+    >>> _number_ranges([3, 4, 5, 9, 11, 12])
+    '3-5, 9, 11-12'
+    """
+    runs: list[list[int]] = []
+    for n in numbers:
+        if runs and n == runs[-1][1] + 1:
+            runs[-1][1] = n
+        else:
+            runs.append([n, n])
+    text = ", ".join(f"{a}" if a == b else f"{a}-{b}" for a, b in runs[:most])
+    return text + (", ..." if len(runs) > most else "")
 
 
 def _objective_lines(plan) -> list[str]:
@@ -213,7 +235,7 @@ def _cleanup_line(report: dict) -> str:
 def _cmd_plan(args) -> int:
     with _signals_held():           # OpenCV's and NumPy's extensions load here
         from gridplan.maps import default_map_path, load_map
-        from gridplan.outputs import FORMATS, atomic_write, render_files
+        from gridplan.outputs import FORMATS, atomic_write, remove_stale_waypoints, render_files
 
     params = _plan_params(args)
     formats = tuple(f.strip() for f in args.format.split(",") if f.strip())
@@ -234,6 +256,7 @@ def _cmd_plan(args) -> int:
         files = render_files(result, formats)
     for name, data in files.items():
         atomic_write(out / name, data)
+    remove_stale_waypoints(out, files)
     if not args.quiet:
         print(_summary(result))
         print(f"wrote      {out}/ ({', '.join(files)})")

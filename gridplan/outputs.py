@@ -88,6 +88,59 @@ def _objective(plan) -> dict:
     return objective
 
 
+def _robot_entries(plan) -> list[dict]:
+    """plan.json ``robots``; an idle robot's dock and path rounded once per dock (100000 robots)."""
+    idle: dict = {}
+    entries = []
+    for k, (route, dock) in enumerate(zip(plan.robots, plan.docks_xy)):
+        if not route.guards and (route.time_s, dock) in idle:
+            entries.append({"robot": k + 1} | idle[route.time_s, dock])
+            continue
+        entry = {"robot": k + 1, "guards": list(route.guards), "stops": len(route.guards),
+                 "length_m": round(route.length_m, 4), "time_s": _rounded(route.time_s),
+                 "dock": {"x": round(float(dock[0]), 4), "y": round(float(dock[1]), 4)},
+                 "path": _round(route.path_xy)}
+        if not route.guards:
+            idle[route.time_s, dock] = {key: v for key, v in entry.items() if key != "robot"}
+        entries.append(entry)
+    return entries
+
+
+_ROBOT = -987_654_321_987    # stands for the robot's number in an idle robot's JSON template
+
+
+def _idle_json(cache: dict, key, k: int, make) -> str:
+    """The JSON text of an idle robot's entry: ``make(_ROBOT)`` encoded once per ``key`` (its
+    dock and figures), the robot number ``k`` put in; the C encoder formats floats at 15 us an
+    entry, too slow 100000 times."""
+    if key not in cache:
+        cache[key] = json.dumps(make(_ROBOT)).split(str(_ROBOT))
+    before, after = cache[key]
+    return f"{before}{k}{after}"
+
+
+def plan_json(data: dict) -> bytes:
+    """``json.dumps(data, indent=1)``, but each idle robot's entry (no guards) on one line:
+    the same JSON, the same bytes for a plan without idle robots, and 100000 robots written in
+    a second (the indenting encoder takes 11 s)."""
+    robots = data.get("robots") or []
+    if all(r["guards"] for r in robots):
+        return json.dumps(data, indent=1).encode()
+    marker = json.dumps("\x00robots\x00")
+    head = json.dumps(data | {"robots": "\x00robots\x00"}, indent=1)
+    cache: dict = {}
+
+    def entry(r) -> str:
+        if r["guards"]:
+            return json.dumps(r, indent=1).replace("\n", "\n  ")
+        # the dock and path by identity: _robot_entries shares them between a dock's idle robots
+        # (data holds them, so no two live objects share an id)
+        key = (tuple(r), r["stops"], r["length_m"], r["time_s"], id(r["dock"]), id(r["path"]))
+        return _idle_json(cache, key, r["robot"], lambda k: r | {"robot": k})
+
+    return head.replace(marker, "[\n  " + ",\n  ".join(map(entry, robots)) + "\n ]", 1).encode()
+
+
 def plan_to_dict(plan) -> dict:
     """plan.json of a ``gridplan.result.Plan`` as plain data (``Plan.from_dict`` reads it back)."""
     return {
@@ -99,13 +152,7 @@ def plan_to_dict(plan) -> dict:
             {"index": i, "x": round(float(x), 4), "y": round(float(y), 4), "row": int(r), "col": int(c)}
             for i, ((x, y), (r, c)) in enumerate(zip(plan.guards_xy, plan.guards_rc))
         ],
-        "robots": [
-            {"robot": k + 1, "guards": list(route.guards), "stops": len(route.guards),
-             "length_m": round(route.length_m, 4), "time_s": _rounded(route.time_s),
-             "dock": {"x": round(float(dock[0]), 4), "y": round(float(dock[1]), 4)},
-             "path": _round(route.path_xy)}
-            for k, (route, dock) in enumerate(zip(plan.robots, plan.docks_xy))
-        ],
+        "robots": _robot_entries(plan),
         "objective": _objective(plan),
         "longest_m": round(plan.longest_m, 4),
         "total_m": round(plan.total_m, 4),
@@ -132,13 +179,23 @@ def _csv(rows: list[list], header: list[str]) -> bytes:
 
 def routes_csv(plan) -> bytes:
     """One row per stop: robot, order, x, y, guard (empty for the robot's dock)."""
-    rows = []
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(["robot", "order", "x", "y", "guard"])
+    idle: dict = {}     # an idle robot's two rows (dock, dock): its dock formatted once (100000 robots)
     for k, (route, dock) in enumerate(zip(plan.robots, plan.docks_xy)):
+        if not route.guards:
+            if dock not in idle:
+                idle[dock] = f"{round(float(dock[0]), 4)},{round(float(dock[1]), 4)},"
+            buf.write(f"{k + 1},0,{idle[dock]}\n{k + 1},1,{idle[dock]}\n")
+            continue
         stops = [None, *route.guards, None]
+        rows = []
         for order, g in enumerate(stops):
             x, y = dock if g is None else plan.guards_xy[g]
             rows.append([k + 1, order, round(float(x), 4), round(float(y), 4), "" if g is None else g])
-    return _csv(rows, ["robot", "order", "x", "y", "guard"])
+        writer.writerows(rows)
+    return buf.getvalue().encode()
 
 
 def runs_csv(plan) -> bytes:
@@ -153,13 +210,18 @@ def runs_csv(plan) -> bytes:
 def routes_geojson(plan) -> bytes:
     """A LineString per robot (its whole path) and the guards and start as Points, in the
     map's world coordinates (metres, not longitude/latitude)."""
+    def route_feature(k, route):
+        return {"type": "Feature",
+                "geometry": {"type": "LineString", "coordinates": _round(route.path_xy)},
+                "properties": {"kind": "route", "robot": k, "length_m": round(route.length_m, 4),
+                               "time_s": _rounded(route.time_s), "stops": len(route.guards)}}
+
+    cache: dict = {}    # idle robots: one template per dock (100000 robots)
+    pieces = [json.dumps(route_feature(k + 1, route)) if route.guards else
+              _idle_json(cache, (dock, route.length_m, route.time_s), k + 1,
+                         lambda number, route=route: route_feature(number, route))
+              for k, (route, dock) in enumerate(zip(plan.robots, plan.docks_xy))]
     features = [
-        {"type": "Feature", "geometry": {"type": "LineString", "coordinates": _round(route.path_xy)},
-         "properties": {"kind": "route", "robot": k + 1, "length_m": round(route.length_m, 4),
-                        "time_s": _rounded(route.time_s), "stops": len(route.guards)}}
-        for k, route in enumerate(plan.robots)
-    ]
-    features += [
         {"type": "Feature", "geometry": {"type": "Point", "coordinates": _round(xy)[0]},
          "properties": {"kind": "guard", "index": i}}
         for i, xy in enumerate(plan.guards_xy)
@@ -167,21 +229,25 @@ def routes_geojson(plan) -> bytes:
     for xy, robots in _docks(plan).items():
         features.append({"type": "Feature", "geometry": {"type": "Point", "coordinates": [float(v) for v in xy]},
                          "properties": {"kind": "start", "robots": robots}})
-    return json.dumps({"type": "FeatureCollection", "features": features}).encode()
+    pieces += [json.dumps(f) for f in features]
+    return ('{"type": "FeatureCollection", "features": [' + ", ".join(pieces) + "]}").encode()
 
 
 def _docks(plan) -> dict:
     """Each distinct dock ``(x, y)`` with the robots (1-based) that start there."""
     docks: dict = {}
     for k, xy in enumerate(plan.docks_xy):
-        docks.setdefault(tuple(float(v) for v in xy), []).append(k + 1)
-    return docks
+        docks.setdefault(xy, []).append(k + 1)
+    merged: dict = {}
+    for xy, robots in docks.items():
+        merged.setdefault(tuple(float(v) for v in xy), []).extend(robots)
+    return merged
 
 
 def nav2_waypoints(plan, robot: int) -> bytes:
     """Nav2 waypoint-follower poses (frame ``map``) for one robot: its guards, then its dock."""
     route = plan.robots[robot]
-    stops = [plan.guards_xy[g] for g in route.guards] + [plan.docks_xy[robot]]
+    stops = [plan.guards_xy[g] for g in route.guards] + [route.dock_xy or plan.start_xy]
     poses = [{"header": {"frame_id": "map"},
               "pose": {"position": {"x": round(float(x), 4), "y": round(float(y), 4), "z": 0.0},
                        "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}}}
@@ -228,26 +294,39 @@ def render_files(plan, formats=FORMATS) -> dict[str, bytes]:
     unknown = sorted(set(formats) - set(FORMATS))
     if unknown:
         raise GridplanError(f"unknown output format {unknown[0]!r}; known: {', '.join(FORMATS)}")
-    files = {"plan.json": json.dumps(plan_to_dict(plan), indent=1).encode(), "runs.csv": runs_csv(plan)}
+    files = {"plan.json": plan_json(plan_to_dict(plan)), "runs.csv": runs_csv(plan)}
     if "csv" in formats:
         files["routes.csv"] = routes_csv(plan)
     if "geojson" in formats:
         files["routes.geojson"] = routes_geojson(plan)
-    if "nav2" in formats:
-        for k in range(len(plan.robots)):
-            files[f"waypoints_robot{k + 1}.yaml"] = nav2_waypoints(plan, k)
+    if "nav2" in formats:       # an idle robot has no mission: no file (remove_stale_waypoints)
+        for k, route in enumerate(plan.robots):
+            if route.guards:
+                files[f"waypoints_robot{k + 1}.yaml"] = nav2_waypoints(plan, k)
     pictures = _figure_bytes(plan, [fmt for fmt in ("png", "svg") if fmt in formats])
     files.update({f"plan.{fmt}": data for fmt, data in pictures.items()})
     return files
 
 
+def remove_stale_waypoints(out_dir: Path, files) -> list[Path]:
+    """Remove the ``waypoints_robot<N>.yaml`` in ``out_dir`` that ``files`` (this plan's, by
+    name) does not hold: an earlier plan's mission for a robot that is idle now, or that this
+    plan does not have, would otherwise be sent to it. Returns the paths removed."""
+    stale = [p for p in Path(out_dir).glob("waypoints_robot*.yaml") if p.name not in files]
+    for p in stale:
+        p.unlink(missing_ok=True)
+    return stale
+
+
 def write_plan(plan, out_dir: Path, formats=FORMATS) -> list[Path]:
-    """Render every file first, then write each atomically; returns the paths written."""
+    """Render every file first, then write each atomically (and remove stale waypoint files,
+    ``remove_stale_waypoints``); returns the paths written."""
     files = render_files(plan, formats)
     written = []
     for name, data in files.items():
         atomic_write(out_dir / name, data)
         written.append(out_dir / name)
+    remove_stale_waypoints(out_dir, files)
     return written
 
 

@@ -23,6 +23,7 @@ from gridplan.coarse import (CoarseGeodesic, CoarsePlan, check_memory, coarse_di
 from gridplan.compile_cache import compile_seconds, enable_default
 from gridplan.errors import GridplanError
 from gridplan.geodesic import distance_matrix
+from gridplan.limits import idle_note, pad_result, routed_robots
 from gridplan.maps import GridMap, default_map_path, load_map
 from gridplan.params import PlanParams
 from gridplan.placement import place
@@ -188,9 +189,17 @@ def route_guards(placed: PlacedGuards, robots: int, routing_seeds, params: PlanP
     routing = RoutingParams(som=params.som, local_search=params.local_search, route_first=params.route_first)
     costs = mission_costs(placed.lengths_m, speed_mps=params.speed_mps, dwell_s=params.dwell_s,
                           docks=range(placed.n_docks))
-    depot = 0 if placed.robot_dock is None else list(placed.robot_dock)
-    return solve_minmax(placed.points_xy, depot=depot, m=robots, seeds=tuple(routing_seeds),
-                        distances=costs, params=routing)
+    # robots beyond the guards stay at their docks, unrouted (gridplan.limits)
+    n_guards = placed.placement.n_guards
+    chosen = routed_robots(placed.robot_dock, robots, n_guards)
+    docks = (0,) * robots if placed.robot_dock is None else tuple(placed.robot_dock)
+    depot = 0 if placed.robot_dock is None else [docks[r] for r in chosen]
+    result = solve_minmax(placed.points_xy, depot=depot, m=len(chosen), seeds=tuple(routing_seeds),
+                          distances=costs, params=routing)
+    if robots <= n_guards:
+        return result
+    result = pad_result(result, chosen, robots, docks)
+    return dataclasses.replace(result, note=idle_note(result.idle_robots, n_guards, placed.robot_dock is not None))
 
 
 def plan(map_or_path=None, params: PlanParams | None = None, *, progress: bool = False) -> Plan:
@@ -231,13 +240,19 @@ def plan(map_or_path=None, params: PlanParams | None = None, *, progress: bool =
     placement = placed.placement
     t0 = time.perf_counter()
     robots = []
+    idle_paths = {}     # an idle robot's path: its dock alone, made once per dock
     for dock, route in zip(result.docks, result.routes):
+        if not route and dock in idle_paths:
+            robots.append(idle_paths[dock])     # frozen: shared
+            continue
         path_xy = _to_world(grid, _route_path(placed.geodesic, [dock, *route, dock]))
         length_m = polyline_length(path_xy)
         time_s = (mission_time_s(length_m, len(route), speed_mps=params.speed_mps, dwell_s=params.dwell_s)
                   if timed else None)
         dock_xy = None if placed.robot_dock is None else tuple(float(v) for v in placed.points_xy[dock])
         robots.append(RobotRoute(tuple(int(i) - placed.n_docks for i in route), path_xy, length_m, time_s, dock_xy))
+        if not route:
+            idle_paths[dock] = robots[-1]
     timings["paths_s"] = time.perf_counter() - t0
     timings["total_s"] = time.perf_counter() - start
     timings["compile_s"] = compile_seconds() - compiled_before   # JAX compilations, inside the stages' times

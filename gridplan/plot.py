@@ -144,7 +144,10 @@ def plot_plan(plan, ax=None):
     marks = [(ws.reachable & ~ws.targets, DROPPED_RGB, "not targets (clean-up)")] if ws.cleanup is not None else []
     marks.append((unseen, RAW_UNSEEN_RGB, f"unseen on the raw map ({int(unseen.sum())} cells)"))
     ax = plot_map(grid, reachable=ws.targets, marks=marks, ax=ax)
+    n_idle = sum(1 for route in plan.robots if not route.guards)
     for k, route in enumerate(plan.robots):
+        if not route.guards:        # at its dock: drawn as the dock, counted in one legend entry
+            continue
         colour = ROUTE_COLOURS[k % len(ROUTE_COLOURS)]
         if len(route.path_xy):
             minutes = "" if route.time_s is None else f", {route.time_s / 60:.1f} min"
@@ -154,6 +157,8 @@ def plot_plan(plan, ax=None):
         if len(g):
             ax.plot(plan.guards_xy[g, 0], plan.guards_xy[g, 1], "o", color=colour, markersize=4,
                     markeredgecolor="black", markeredgewidth=0.4, zorder=5)
+    if n_idle:
+        ax.plot([], [], linestyle="none", label=f"{n_idle} robot{'s' if n_idle > 1 else ''} idle at the dock")
     ax.plot([], [], "o", color="white", markeredgecolor="black", label=f"{len(plan.guards_xy)} guards")
     docks = np.array(sorted(set(plan.docks_xy), key=plan.docks_xy.index), dtype=float).reshape(-1, 2)
     ax.plot(docks[:, 0], docks[:, 1], marker="*", markersize=16, color="gold", markeredgecolor="black",

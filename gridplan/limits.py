@@ -1,0 +1,68 @@
+"""Sizes checked against the map before work starts (issue 30): robots beyond the guards stay
+at their docks without being routed, a range beyond the map's diagonal is clamped to it.
+
+>>> routed_robots(None, robots=100_000, n_guards=20).tolist() == list(range(20))
+True
+>>> clamp_range_m(1e6, shape=(300, 400), resolution_m=0.01)
+5.0
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+
+def clamp_range_m(range_m: float, shape, resolution_m: float) -> float:
+    """``range_m``, or the map's diagonal (metres) when it is longer: no cell of the map lies
+    farther from another, so a longer range sees nothing more and only costs memory."""
+    diagonal_m = math.hypot(*shape) * resolution_m
+    return min(float(range_m), diagonal_m)
+
+
+def routed_robots(robot_dock, robots: int, n_guards: int) -> np.ndarray:
+    """The robots that routing needs (indices, ascending): all of them while there are no more
+    robots than guards; otherwise at each distinct dock its first ``n_guards`` robots (one shared
+    depot: robots ``0 .. n_guards - 1``). With at most one guard per robot the solver gives each
+    guard to the free robot of the nearest dock, lowest index first, so routing these alone gives
+    the same routes as routing all (``gridplan.routing.solve``, ``_few_guards``).
+
+    ``robot_dock``: each robot's dock index, or None when all share one."""
+    if robots <= n_guards:
+        return np.arange(robots)
+    if robot_dock is None:
+        return np.arange(max(n_guards, 1))
+    dock = np.asarray(robot_dock, np.int64)
+    order = np.argsort(dock, kind="stable")
+    first = np.r_[0, np.flatnonzero(np.diff(dock[order])) + 1]        # each dock's first robot in `order`
+    rank = np.arange(robots) - np.repeat(first, np.diff(np.r_[first, robots]))
+    keep = np.zeros(robots, bool)
+    keep[order[rank < max(n_guards, 1)]] = True
+    return np.flatnonzero(keep)
+
+
+def pad_result(result, chosen: np.ndarray, robots: int, docks: tuple[int, ...]):
+    """``result`` (a ``MinMaxResult`` of the ``chosen`` robots) for all ``robots``: the others
+    with empty routes at their docks (``docks[r]``, robot ``r``'s point), costing nothing."""
+    if len(chosen) == robots:
+        return result
+
+    def pad(rs):
+        routes = [()] * robots
+        lengths = np.zeros(robots)
+        for i, route, length in zip(chosen.tolist(), rs.routes, rs.lengths):
+            routes[i], lengths[i] = route, length
+        return dataclasses.replace(rs, routes=tuple(routes), lengths=lengths)
+
+    return dataclasses.replace(result, paper=pad(result.paper), improved=pad(result.improved), docks=tuple(docks))
+
+
+def idle_note(n_idle: int, n_guards: int, several_docks: bool) -> str:
+    """The plan's note when there are more robots than guards: how many stay at their docks.
+
+    >>> idle_note(99_980, 20, False)
+    '99980 robots stay at the depot: only 20 guards'
+    """
+    return (f"{n_idle} robots stay at {'their docks' if several_docks else 'the depot'}: "
+            f"only {n_guards} guard{'s' if n_guards != 1 else ''}")
