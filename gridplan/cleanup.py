@@ -130,6 +130,8 @@ def open_free(free: np.ndarray, side_px: int) -> np.ndarray:
     the map's edge count as blocked)."""
     if side_px <= 1:
         return free.copy()
+    if side_px > min(free.shape):       # no such square fits in the map (and its kernel could not be made)
+        return np.zeros_like(free)
     kernel = np.ones((side_px, side_px), np.uint8)
     opened = cv2.morphologyEx(np.ascontiguousarray(free).view(np.uint8), cv2.MORPH_OPEN, kernel,
                               borderType=cv2.BORDER_CONSTANT, borderValue=0)

@@ -235,6 +235,7 @@ def _cleanup_line(report: dict) -> str:
 def _cmd_plan(args) -> int:
     with _signals_held():           # OpenCV's and NumPy's extensions load here
         from gridplan.maps import default_map_path, load_map
+        from gridplan.limits import check_sizes
         from gridplan.outputs import FORMATS, atomic_write, remove_stale_waypoints, render_files
 
     params = _plan_params(args)
@@ -246,6 +247,7 @@ def _cmd_plan(args) -> int:
     # the map is read before the planner (and JAX) is imported: a bad file is answered at once
     grid = load_map(default_map_path() if args.map is None else Path(args.map),
                     resolution_m=params.map.resolution_m, free_threshold=params.map.free_threshold)
+    check_sizes(grid, params)       # absurd sizes answered before JAX loads (gridplan.limits)
     with _signals_held():    # jaxlib's C++ start-up aborts the process if a signal's exception crosses it
         from gridplan.plan import plan as run_plan
 

@@ -224,24 +224,52 @@ _BYTES_PER_FINE_CELL = 40.0
 _BYTES_PER_PLAN_CELL = 80.0
 _BYTES_PER_TABLE_ENTRY = 10.0
 _BASE_BYTES = 0.6 * GIB
+# a batch of visibility windows (2R+1)^2 per viewpoint: the bool windows, their packed words and
+# the exact completion's copy; placement pads its batches to 64 viewpoints (issue 30: not fitted)
+_BYTES_PER_WINDOW_CELL = 3.0
+WINDOW_BATCH = 64
+# routing: per seed and point the SOM's rings (2 neurons a point), its vmapped scores and the
+# seed's routes; the cost matrix and its copies per pair of points (issue 30: not fitted)
+_BYTES_PER_SEED_POINT = 400.0
+_BYTES_PER_POINT_PAIR = 40.0
 
 
-def estimate_memory_bytes(shape, range_px: float, factor: int = 1) -> float:
+def estimate_memory_bytes(shape, range_px: float, factor: int = 1, batch: int = WINDOW_BATCH) -> float:
     """Rough peak memory of a plan on a map of ``shape`` cells at ``range_px`` (map cells),
-    planning at ``factor``: per-cell arrays of the map and of the planning grid, and the exact
+    planning at ``factor``: per-cell arrays of the map and of the planning grid, the exact
     offset tables (about pi R^2 offsets x 1.5 R crossed cells) of the placement's range and,
-    below ``MARCH_MIN_RADIUS_PX``, of the certificate's."""
+    below ``MARCH_MIN_RADIUS_PX``, of the certificate's, and a ``batch`` of visibility windows
+    at the map's range (certificate, repair) and at the planning grid's (placement)."""
     from gridplan.certify import MARCH_MIN_RADIUS_PX
 
     def table(R):
         return math.pi * R * R * (1.5 * R + 2) * _BYTES_PER_TABLE_ENTRY
 
+    def windows(R):
+        return batch * (2 * R + 1) ** 2 * _BYTES_PER_WINDOW_CELL
+
     n = float(shape[0]) * float(shape[1])
     R = math.floor(range_px)
-    tables = table(math.floor(range_px / factor))
+    tables = table(math.floor(range_px / factor)) + windows(R) + (windows(R // factor) if factor > 1 else 0.0)
     if factor > 1 and R < MARCH_MIN_RADIUS_PX:
         tables += table(R)
     return _BASE_BYTES + _BYTES_PER_FINE_CELL * n + _BYTES_PER_PLAN_CELL * n / (factor * factor) + tables
+
+
+def check_routing_memory(n_points: int, seeds: int, budget_gib: float | None, robots: int = 1) -> float:
+    """The routing's estimated memory in GiB (``seeds`` batched over ``n_points`` points, docks
+    and guards); ``ParamError`` naming the figure when it exceeds ``budget_gib`` (None: no check).
+
+    >>> round(check_routing_memory(200, 16, 8.0), 4)
+    0.0031
+    """
+    need = (float(seeds) * (n_points + robots) * _BYTES_PER_SEED_POINT
+            + float(n_points) ** 2 * _BYTES_PER_POINT_PAIR) / GIB
+    if budget_gib is not None and need > budget_gib:
+        raise ParamError(
+            f"routing {seeds} seeds over {n_points} points needs about {need:.1f} GiB, more than "
+            f"memory_budget_gib={budget_gib:g}; use fewer routings (--routings), or raise memory_budget_gib")
+    return need
 
 
 def check_memory(shape, range_px: float, factor: int, budget_gib: float | None, source: str = "map") -> float:

@@ -13,12 +13,37 @@ import math
 
 import numpy as np
 
+from gridplan.errors import ParamError
+
+
+def check_sizes(grid, params) -> None:
+    """Refuse (``ParamError``, one line) sizes that make no sense on this map before any work:
+    a clean-up opening longer than the map both ways would leave no target (a resolution typo,
+    e.g. 1e-6 for 1e-2, makes the default 0.15 m opening 150000 cells)."""
+    from gridplan.cleanup import opening_side_px
+
+    side = opening_side_px(params.map.clean_m, grid.resolution_m)
+    H, W = grid.shape
+    if side > max(H, W):    # (wider than the narrow side only: a strip, planned with no target as before)
+        raise ParamError(
+            f"{grid.source}: the clean-up opening clean_m={params.map.clean_m:g} m is {side} cells at "
+            f"{grid.resolution_m:g} m/px, larger than the {W}x{H}-cell map ({W * grid.resolution_m:.3g} x "
+            f"{H * grid.resolution_m:.3g} m): no cell would be a target; check the resolution, or lower "
+            f"clean_m (--clean)")
+
 
 def clamp_range_m(range_m: float, shape, resolution_m: float) -> float:
     """``range_m``, or the map's diagonal (metres) when it is longer: no cell of the map lies
     farther from another, so a longer range sees nothing more and only costs memory."""
     diagonal_m = math.hypot(*shape) * resolution_m
     return min(float(range_m), diagonal_m)
+
+
+def range_note(given_m: float, used_m: float) -> str:
+    """The plan's note when the range was clamped to the map's diagonal (empty otherwise)."""
+    if used_m >= given_m:
+        return ""
+    return f"range {given_m:g} m clamped to the map's diagonal {used_m:.4g} m (it sees nothing more)"
 
 
 def routed_robots(robot_dock, robots: int, n_guards: int) -> np.ndarray:

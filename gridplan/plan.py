@@ -18,12 +18,12 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from gridplan.cleanup import map_cleanup
-from gridplan.coarse import (CoarseGeodesic, CoarsePlan, check_memory, coarse_distances, make_coarse, place_coarse,
-                             planning_factor)
+from gridplan.coarse import (CoarseGeodesic, CoarsePlan, check_memory, check_routing_memory, coarse_distances,
+                             make_coarse, place_coarse, planning_factor)
 from gridplan.compile_cache import compile_seconds, enable_default
 from gridplan.errors import GridplanError
 from gridplan.geodesic import distance_matrix
-from gridplan.limits import idle_note, pad_result, routed_robots
+from gridplan.limits import check_sizes, clamp_range_m, idle_note, pad_result, range_note, routed_robots
 from gridplan.maps import GridMap, default_map_path, load_map
 from gridplan.params import PlanParams
 from gridplan.placement import place
@@ -130,6 +130,7 @@ def prepare(map_or_path, params: PlanParams) -> tuple[GridMap, Workspace]:
     Refuses (``ParamError``) a map whose estimated memory exceeds ``params.memory_budget_gib``,
     before any heavy work (``gridplan.coarse.check_memory``)."""
     grid = _resolve_map(map_or_path, params)
+    check_sizes(grid, params)
     factor = planning_factor(grid.shape, grid.resolution_m, params.cell_m, params.max_cells)
     check_memory(grid.shape, min(params.range_m / grid.resolution_m, float(np.hypot(*grid.shape))), factor,
                  params.memory_budget_gib, str(grid.source))
@@ -192,6 +193,7 @@ def route_guards(placed: PlacedGuards, robots: int, routing_seeds, params: PlanP
     # robots beyond the guards stay at their docks, unrouted (gridplan.limits)
     n_guards = placed.placement.n_guards
     chosen = routed_robots(placed.robot_dock, robots, n_guards)
+    check_routing_memory(len(placed.points_xy), len(tuple(routing_seeds)), params.memory_budget_gib, len(chosen))
     docks = (0,) * robots if placed.robot_dock is None else tuple(placed.robot_dock)
     depot = 0 if placed.robot_dock is None else [docks[r] for r in chosen]
     result = solve_minmax(placed.points_xy, depot=depot, m=len(chosen), seeds=tuple(routing_seeds),
@@ -213,7 +215,9 @@ def plan(map_or_path=None, params: PlanParams | None = None, *, progress: bool =
     enable_default()                      # the persistent compilation cache (gridplan.compile_cache)
     compiled_before = compile_seconds()
     start = time.perf_counter()
+    given = params
     grid, ws = prepare(map_or_path, params)
+    params = params.replace(range_m=clamp_range_m(params.range_m, grid.shape, grid.resolution_m))
     planning = planning_grid(ws, params)
     timings = {"map_s": time.perf_counter() - start, "placement_s": 0.0, "distances_s": 0.0, "routing_s": 0.0}
     routing_seeds = tuple(params.seed + j for j in range(params.routings))
@@ -270,6 +274,8 @@ def plan(map_or_path=None, params: PlanParams | None = None, *, progress: bool =
         "range_px": float(placement.range_px),
     }
     summary = _map_summary(grid, ws, placement.n_unobservable)
+    if params.range_m < given.range_m:
+        summary["range_clamped_m"] = {"given": float(given.range_m), "used": float(params.range_m)}
     coarse_routes = isinstance(placed.geodesic, CoarseGeodesic)
     summary["planning"] = {
         "cell_m": float(planning.cell_m if planning is not None else grid.resolution_m),
@@ -295,10 +301,10 @@ def plan(map_or_path=None, params: PlanParams | None = None, *, progress: bool =
         seeds={"seed": params.seed, "placement_seed": int(p_seed), "routing_seed": int(result.best_seed),
                "routes_from": result.constructor,
                "placement_seeds": list(seeds), "routing_seeds": list(routing_seeds)},
-        params=params.to_dict(),
+        params=given.to_dict(),
         timings_s={k: round(v, 4) for k, v in timings.items()},
         runs=tuple(runs),
-        note=result.note,
+        note="; ".join(n for n in (result.note, range_note(given.range_m, params.range_m)) if n),
         grid=grid,
         raw_unseen_rc=placement.raw_unseen_rc,
         workspace=ws,

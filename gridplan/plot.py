@@ -34,8 +34,10 @@ def _scale_bar(ax, grid) -> None:
     from mpl_toolkits.axes_grid1.anchored_artists import AnchoredSizeBar
 
     width_m = grid.shape[1] * grid.resolution_m
-    nice = [0.5, 1, 2, 5, 10, 20, 50, 100, 200, 500]
-    length = max([n for n in nice if n <= width_m / 5] or [nice[0]])
+    # the longest 1, 2 or 5 x 10^k m within a fifth of the width, at any scale (a 0.3 mm map
+    # with a 0.5 m bar made a figure too large to allocate)
+    decade = 10.0 ** math.floor(math.log10(width_m / 5))
+    length = float(f"{max(n for n in (1, 2, 5, 10) if n * decade <= width_m / 5 * (1 + 1e-9)) * decade:.6g}")
     # beside the axes (under the legend), so that it never hides the map
     ax.add_artist(AnchoredSizeBar(ax.transData, length, f"{length:g} m", "lower left",
                                   pad=0.4, frameon=False, size_vertical=width_m / 300,
