@@ -412,7 +412,23 @@ def _unraisable_hook(default):
 
 
 def main(argv=None) -> int:
-    """Entry point of the ``gridplan`` script; returns the exit status."""
+    """Entry point of the ``gridplan`` script; returns the exit status. The program itself (no
+    ``argv``) runs the command in a supervised child process that a stop signal ends within a
+    moment, whatever it computes (``gridplan._stop``); ``main(argv)`` runs it here."""
+    from gridplan import _stop
+
+    if argv is None and _stop.can_supervise():
+        return _stop.supervise(lambda: _run(None), _stop_line(_command_of(None)))
+    return _run(argv)
+
+
+def _stop_line(command: str | None) -> str:
+    return ("files already written are complete, nothing half-written"
+            f"{' (run the sweep again to resume)' if command == 'sweep' else ''}")
+
+
+def _run(argv=None) -> int:
+    """The command of ``argv`` (None: ``sys.argv``) with its stop signals and errors handled."""
     import signal
     import threading
     from concurrent.futures.process import BrokenProcessPool
@@ -440,8 +456,7 @@ def main(argv=None) -> int:
         return EXIT_BAD_INPUT
     except (KeyboardInterrupt, _Terminated) as exc:
         what = "interrupted" if isinstance(exc, KeyboardInterrupt) else "terminated"
-        print(f"gridplan: {what}; files already written are complete, nothing half-written"
-              f"{' (run the sweep again to resume)' if _command_of(argv) == 'sweep' else ''}", file=sys.stderr)
+        print(f"gridplan: {what}; {_stop_line(_command_of(argv))}", file=sys.stderr)
         status = 130 if isinstance(exc, KeyboardInterrupt) else 143
         if argv is None:  # the program itself: leave now; finalising the interpreter after a signal
             # landed inside JAX can crash it (status 139, not 130/143). Every file is written already.

@@ -34,12 +34,13 @@ import csv
 import io
 import json
 import os
-import tempfile
+import secrets
 from pathlib import Path
 
 import numpy as np
 import yaml
 
+from gridplan import _stop
 from gridplan.errors import GridplanError
 
 SCHEMA = "gridplan.plan/1"
@@ -48,26 +49,32 @@ _YAML_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
 FORMATS = ("json", "csv", "geojson", "nav2", "png", "svg")
 
 
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
 def atomic_write(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file and a rename."""
+    """Write ``data`` to ``path`` through a temporary file (announced to the command's
+    supervisor, ``gridplan._stop``, which removes it if the command is killed) and a rename."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    while True:
+        tmp = path.parent / f".{path.name}.{secrets.token_hex(4)}.tmp"
+        _stop.announce(tmp)
+        try:    # created with 0o666 less the umask, as a plain open() would
+            fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+            break
+        except FileExistsError:
+            _stop.retire(tmp)
+        except BaseException:
+            _stop.retire(tmp)
+            raise
     try:
-        os.chmod(tmp, 0o666 & ~_umask())
         with os.fdopen(fd, "wb") as f:
             f.write(data)
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)
     except BaseException:
-        Path(tmp).unlink(missing_ok=True)
+        tmp.unlink(missing_ok=True)
         raise
+    finally:
+        _stop.retire(tmp)
 
 
 def _round(xy) -> list:

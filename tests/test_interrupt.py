@@ -85,12 +85,13 @@ def _stop(proc, sig, status, word):
 
 
 def _kill_a_worker(proc):
-    """SIGKILL one worker process of the sweep (not the resource tracker)."""
+    """SIGKILL one worker process of the sweep (not the resource tracker); they are the
+    grandchildren of the program (its supervised child runs the sweep, gridplan._stop)."""
     import psutil
 
     deadline = time.monotonic() + 60
     while True:
-        workers = [c for c in psutil.Process(proc.pid).children()
+        workers = [c for c in psutil.Process(proc.pid).children(recursive=True)
                    if "spawn_main" in " ".join(c.cmdline()) and "resource_tracker" not in " ".join(c.cmdline())]
         if workers:
             workers[0].kill()
