@@ -186,6 +186,10 @@ def _summary(plan) -> str:
     lines.append("time       " + ", ".join(f"{k[:-2]} {v:.2f} s" for k, v in stages.items()) + compile_note)
     if plan.note:
         lines.append(f"note       {plan.note}")
+    if plan.map_summary.get("yaw_rad"):
+        from gridplan.maps import yaw_warning
+
+        lines.append(f"warning    {yaw_warning(plan.map_summary['yaw_rad'])}")
     return "\n".join(lines)
 
 
@@ -292,6 +296,10 @@ def _cmd_info(args) -> int:
     print(f"map          {grid.source}")
     print(f"size         {W}x{H} px, {W * grid.resolution_m:.1f} x {H * grid.resolution_m:.1f} m at {grid.resolution_m:g} m/px")
     print(f"origin       {tuple(round(v, 4) for v in grid.origin)}")
+    if grid.origin[2] != 0.0:
+        from gridplan.maps import yaw_warning
+
+        print(f"warning      {yaw_warning(grid.origin[2])}")
     print(f"cells        {int(grid.free.sum())} free, {unknown} unknown, {H * W - int(grid.free.sum()) - unknown} blocked")
     print(f"components   {n_components} free components (8-connected)")
     print(f"start        ({ws.depot_xy[0]:.2f}, {ws.depot_xy[1]:.2f}) m = cell {tuple(int(v) for v in ws.depot_rc)}"

@@ -259,7 +259,7 @@ def _load_ros_yaml(path: Path) -> GridMap:
     _check_file(image_path, context=f"{path}: image ")
     origin = _origin(meta["origin"], path)
     if origin[2] != 0.0:
-        log.warning("%s: origin yaw %g is stored but not applied (the map stays axis-aligned)", path, origin[2])
+        log.warning("%s: %s", path, yaw_warning(origin[2]))
     free, unknown = _ros_classify(_read_image(image_path), mode, bool(negate), free_thresh, occupied_thresh)
     return GridMap(
         free=free,
@@ -268,6 +268,13 @@ def _load_ros_yaml(path: Path) -> GridMap:
         source=str(path),
         unknown=unknown,
     )
+
+
+def yaw_warning(yaw_rad: float) -> str:
+    """What a map origin's yaw != 0 means here (said by the loader, the plan and ``info``)."""
+    return (f"origin yaw {yaw_rad:g} rad is stored but not applied: the plan stays axis-aligned in the "
+            f"image, and map_server notes that much of the navigation stack ignores the yaw too; check "
+            f"that the robot's map agrees")
 
 
 def _ros_classify(image, mode, negate, free_thresh, occupied_thresh):

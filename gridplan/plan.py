@@ -274,6 +274,8 @@ def plan(map_or_path=None, params: PlanParams | None = None, *, progress: bool =
         "range_px": float(placement.range_px),
     }
     summary = _map_summary(grid, ws, placement.n_unobservable)
+    if grid.origin[2] != 0.0:     # stored, not applied (gridplan.maps.yaw_warning)
+        summary["yaw_rad"] = float(grid.origin[2])
     if params.range_m < given.range_m:
         summary["range_clamped_m"] = {"given": float(given.range_m), "used": float(params.range_m)}
     coarse_routes = isinstance(placed.geodesic, CoarseGeodesic)
