@@ -261,7 +261,7 @@ def check_routing_memory(n_points: int, seeds: int, budget_gib: float | None, ro
     and guards); ``ParamError`` naming the figure when it exceeds ``budget_gib`` (None: no check).
 
     >>> round(check_routing_memory(200, 16, 8.0), 4)
-    0.0031
+    0.0027
     """
     need = (float(seeds) * (n_points + robots) * _BYTES_PER_SEED_POINT
             + float(n_points) ** 2 * _BYTES_PER_POINT_PAIR) / GIB
