@@ -72,9 +72,14 @@ def supervise(run, stop_line: str) -> int:
         sys.stderr.flush()
         read_fd, write_fd = os.pipe()
         pipe = _InFlight(read_fd)
-        child = os.fork()
-        if child == 0:
-            _child(run, read_fd, write_fd, previous)       # never returns
+        # no stop between the fork and knowing the child's pid (it would be left running)
+        blocked = signal.pthread_sigmask(signal.SIG_BLOCK, _STOPS)
+        try:
+            child = os.fork()
+            if child == 0:
+                _child(run, read_fd, write_fd, previous, blocked)      # never returns
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
         os.close(write_fd)
         try:
             os.setpgid(child, child)        # as the child does: no window where a kill misses its group
@@ -98,7 +103,7 @@ def supervise(run, stop_line: str) -> int:
             os.close(pipe.fd)
 
 
-def _child(run, read_fd: int, write_fd: int, previous: dict) -> None:
+def _child(run, read_fd: int, write_fd: int, previous: dict, mask) -> None:
     """The forked command: its own process group (a terminal's Ctrl-C and ``timeout`` reach the
     supervisor only), killed with its parent (Linux), the default stop handlers until the
     command installs its own; leaves with ``os._exit``, never back into the caller's stack."""
@@ -111,6 +116,7 @@ def _child(run, read_fd: int, write_fd: int, previous: dict) -> None:
         _die_with_parent()
         for sig, handler in previous.items():
             signal.signal(sig, handler)
+        signal.pthread_sigmask(signal.SIG_SETMASK, mask)
         status = run()
     except SystemExit as exc:
         status = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
