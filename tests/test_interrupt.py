@@ -76,8 +76,11 @@ def _assert_intact(results):
 
 
 def _stop(proc, sig, status, word):
+    """Stop the process; it ends within 2 s (issue 30), whatever it computes."""
+    sent = time.monotonic()
     proc.send_signal(sig)
     stdout, stderr = proc.communicate(timeout=60)
+    assert time.monotonic() - sent < 2.0
     assert proc.returncode == status, stderr
     lines = stderr.strip().splitlines()
     assert len(lines) == 1 and word in lines[0] and "Traceback" not in stderr, stderr
