@@ -12,6 +12,8 @@ rule is a function of ``(map_summary, certificate)`` returning a line or None, a
 """
 from __future__ import annotations
 
+from gridplan.maps import yaw_warning
+
 SMALL_REGION_SHARE = 0.10
 """The start's region holds less than this fraction of the free area of its kind."""
 DROPPED_TARGETS_SHARE = 0.05
@@ -74,7 +76,12 @@ def keepout_cuts_off(zones: dict, map_summary: dict) -> str | None:
             "(a keepout across the only door?) or start a second plan inside the cut-off part")
 
 
-RULES = (small_region, building_left_out, dropped_targets, low_raw_coverage)
+def map_yaw(map_summary: dict, certificate: dict) -> str | None:
+    """A map YAML whose origin has a yaw: stored, not applied (``gridplan.maps.yaw_warning``)."""
+    return yaw_warning(map_summary["yaw_rad"]) if map_summary.get("yaw_rad") else None
+
+
+RULES = (small_region, building_left_out, dropped_targets, low_raw_coverage, map_yaw)
 ZONE_RULES = (keepout_cuts_off,)
 
 

@@ -205,9 +205,15 @@ def _summary(plan) -> str:
     ]
     several = len(set(plan.docks_xy)) > 1
     for k, (r, dock) in enumerate(zip(plan.robots, plan.docks_xy)):
+        if not r.guards:
+            continue
         minutes = "" if r.time_s is None else f"  {r.time_s / 60:7.2f} min"
         at = f"  from ({dock[0]:.2f}, {dock[1]:.2f})" if several else ""
         lines.append(f"robot {k + 1:<4} {r.length_m:8.2f} m  {len(r.guards):4d} stops{minutes}{at}")
+    idle = [k + 1 for k, r in enumerate(plan.robots) if not r.guards]
+    if idle:    # one line for all of them (there may be 100000)
+        lines.append(f"idle       {len(idle)} robot{'s' if len(idle) > 1 else ''} ({_number_ranges(idle)}) "
+                     f"stay at {'their docks' if several else 'the depot'}, 0 m")
     timed = plan.objective.get("kind") == "time"
     longest = np.array([run.longest_s if timed else run.longest_m for run in plan.runs])
     unit = "s" if timed else "m"
@@ -222,6 +228,22 @@ def _summary(plan) -> str:
         lines.append(f"note       {plan.note}")
     lines += [f"warning    {line}" for line in plan.warnings]
     return "\n".join(lines)
+
+
+def _number_ranges(numbers: list[int], most: int = 4) -> str:
+    """Ascending robot numbers as ranges, the first ``most`` of them.
+
+    >>> _number_ranges([3, 4, 5, 9, 11, 12])
+    '3-5, 9, 11-12'
+    """
+    runs: list[list[int]] = []
+    for n in numbers:
+        if runs and n == runs[-1][1] + 1:
+            runs[-1][1] = n
+        else:
+            runs.append([n, n])
+    text = ", ".join(f"{a}" if a == b else f"{a}-{b}" for a, b in runs[:most])
+    return text + (", ..." if len(runs) > most else "")
 
 
 def _objective_lines(plan) -> list[str]:
@@ -263,8 +285,9 @@ def _zones_line(zones: dict) -> str:
 
 def _cmd_plan(args) -> int:
     with _signals_held():           # OpenCV's and NumPy's extensions load here
+        from gridplan.limits import check_sizes
         from gridplan.maps import default_map_path, load_map
-        from gridplan.outputs import FORMATS, atomic_write, render_files
+        from gridplan.outputs import FORMATS, atomic_write, remove_stale_waypoints, render_files
         from gridplan.zones import keepout_mask_files, mask_paths
 
     params = _plan_params(args)
@@ -280,6 +303,7 @@ def _cmd_plan(args) -> int:
     # the map is read before the planner (and JAX) is imported: a bad file is answered at once
     grid = load_map(default_map_path() if args.map is None else Path(args.map),
                     resolution_m=params.map.resolution_m, free_threshold=params.map.free_threshold)
+    check_sizes(grid, params)       # absurd sizes answered before JAX loads (gridplan.limits)
     with _signals_held():    # jaxlib's C++ start-up aborts the process if a signal's exception crosses it
         from gridplan.numba_cache import FIRST_RUN_NOTE, kernel_state
         from gridplan.plan import plan as run_plan
@@ -299,6 +323,7 @@ def _cmd_plan(args) -> int:
         atomic_write(out / name, data)
     for path, data in mask_files.items():
         atomic_write(path, data)
+    remove_stale_waypoints(out, files)
     if not args.quiet:
         print(_summary(result))
         print(f"wrote      {out}/ ({', '.join(files)})")
@@ -339,6 +364,10 @@ def _cmd_info(args) -> int:
     print(f"map          {grid.source}")
     print(f"size         {W}x{H} px, {W * grid.resolution_m:.1f} x {H * grid.resolution_m:.1f} m at {grid.resolution_m:g} m/px")
     print(f"origin       {tuple(round(v, 4) for v in grid.origin)}")
+    if grid.origin[2] != 0.0:
+        from gridplan.maps import yaw_warning
+
+        print(f"warning      {yaw_warning(grid.origin[2])}")
     print(f"cells        {int(grid.free.sum())} free, {unknown} unknown, {H * W - int(grid.free.sum()) - unknown} blocked")
     print(f"components   {n_components} free components (8-connected)")
     print(f"start        ({ws.depot_xy[0]:.2f}, {ws.depot_xy[1]:.2f}) m = cell {tuple(int(v) for v in ws.depot_rc)}"
@@ -498,7 +527,23 @@ def _unraisable_hook(default):
 
 
 def main(argv=None) -> int:
-    """Entry point of the ``gridplan`` script; returns the exit status."""
+    """Entry point of the ``gridplan`` script; returns the exit status. The program itself (no
+    ``argv``) runs the command in a supervised child process that a stop signal ends within a
+    moment, whatever it computes (``gridplan._stop``); ``main(argv)`` runs it here."""
+    from gridplan import _stop
+
+    if argv is None and _stop.can_supervise():
+        return _stop.supervise(lambda: _run(None), _stop_line(_command_of(None)))
+    return _run(argv)
+
+
+def _stop_line(command: str | None) -> str:
+    return ("files already written are complete, nothing half-written"
+            f"{' (run the sweep again to resume)' if command == 'sweep' else ''}")
+
+
+def _run(argv=None) -> int:
+    """The command of ``argv`` (None: ``sys.argv``) with its stop signals and errors handled."""
     import signal
     import threading
     from concurrent.futures.process import BrokenProcessPool
@@ -526,8 +571,7 @@ def main(argv=None) -> int:
         return EXIT_BAD_INPUT
     except (KeyboardInterrupt, _Terminated) as exc:
         what = "interrupted" if isinstance(exc, KeyboardInterrupt) else "terminated"
-        print(f"gridplan: {what}; files already written are complete, nothing half-written"
-              f"{' (run the sweep again to resume)' if _command_of(argv) == 'sweep' else ''}", file=sys.stderr)
+        print(f"gridplan: {what}; {_stop_line(_command_of(argv))}", file=sys.stderr)
         status = 130 if isinstance(exc, KeyboardInterrupt) else 143
         if argv is None:  # the program itself: leave now; finalising the interpreter after a signal
             # landed inside JAX can crash it (status 139, not 130/143). Every file is written already.

@@ -36,8 +36,10 @@ def _scale_bar(ax, grid) -> None:
     from mpl_toolkits.axes_grid1.anchored_artists import AnchoredSizeBar
 
     width_m = grid.shape[1] * grid.resolution_m
-    nice = [0.5, 1, 2, 5, 10, 20, 50, 100, 200, 500]
-    length = max([n for n in nice if n <= width_m / 5] or [nice[0]])
+    # the longest 1, 2 or 5 x 10^k m within a fifth of the width, at any scale (a 0.3 mm map
+    # with a 0.5 m bar made a figure too large to allocate)
+    decade = 10.0 ** math.floor(math.log10(width_m / 5))
+    length = float(f"{max(n for n in (1, 2, 5, 10) if n * decade <= width_m / 5 * (1 + 1e-9)) * decade:.6g}")
     # beside the axes (under the legend), so that it never hides the map
     ax.add_artist(AnchoredSizeBar(ax.transData, length, f"{length:g} m", "lower left",
                                   pad=0.4, frameon=False, size_vertical=width_m / 300,
@@ -151,7 +153,10 @@ def plot_plan(plan, ax=None):
     ax = plot_map(grid, reachable=ws.targets, marks=marks, ax=ax)
     if ws.zones is not None and ws.zones.keepout.any():
         plot_keepout(grid, ws.zones.keepout, ax)
+    n_idle = sum(1 for route in plan.robots if not route.guards)
     for k, route in enumerate(plan.robots):
+        if not route.guards:        # at its dock: drawn as the dock, counted in one legend entry
+            continue
         colour = ROUTE_COLOURS[k % len(ROUTE_COLOURS)]
         if len(route.path_xy):
             minutes = "" if route.time_s is None else f", {route.time_s / 60:.1f} min"
@@ -161,6 +166,8 @@ def plot_plan(plan, ax=None):
         if len(g):
             ax.plot(plan.guards_xy[g, 0], plan.guards_xy[g, 1], "o", color=colour, markersize=4,
                     markeredgecolor="black", markeredgewidth=0.4, zorder=5)
+    if n_idle:
+        ax.plot([], [], linestyle="none", label=f"{n_idle} robot{'s' if n_idle > 1 else ''} idle at the dock")
     ax.plot([], [], "o", color="white", markeredgecolor="black", label=f"{len(plan.guards_xy)} guards")
     docks = np.array(sorted(set(plan.docks_xy), key=plan.docks_xy.index), dtype=float).reshape(-1, 2)
     ax.plot(docks[:, 0], docks[:, 1], marker="*", markersize=16, color="gold", markeredgecolor="black",

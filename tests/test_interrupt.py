@@ -76,8 +76,11 @@ def _assert_intact(results):
 
 
 def _stop(proc, sig, status, word):
+    """Stop the process; it ends within 2 s (issue 30), whatever it computes."""
+    sent = time.monotonic()
     proc.send_signal(sig)
     stdout, stderr = proc.communicate(timeout=60)
+    assert time.monotonic() - sent < 2.0
     assert proc.returncode == status, stderr
     lines = stderr.strip().splitlines()
     assert len(lines) == 1 and word in lines[0] and "Traceback" not in stderr, stderr
@@ -85,12 +88,13 @@ def _stop(proc, sig, status, word):
 
 
 def _kill_a_worker(proc):
-    """SIGKILL one worker process of the sweep (not the resource tracker)."""
+    """SIGKILL one worker process of the sweep (not the resource tracker); they are the
+    grandchildren of the program (its supervised child runs the sweep, gridplan._stop)."""
     import psutil
 
     deadline = time.monotonic() + 60
     while True:
-        workers = [c for c in psutil.Process(proc.pid).children()
+        workers = [c for c in psutil.Process(proc.pid).children(recursive=True)
                    if "spawn_main" in " ".join(c.cmdline()) and "resource_tracker" not in " ".join(c.cmdline())]
         if workers:
             workers[0].kill()
