@@ -4,6 +4,7 @@
     gridplan info MAP
     gridplan sweep SWEEP.yaml [--results DIR] [--workers 2] [--scheduler tcp://host:port]
     gridplan report RESULTS_DIR [--out DIR]
+    gridplan view PLAN_DIR [--map MAP]
 
 Bad input ends with one line naming the problem on stderr, exit status 2, and no files.
 """
@@ -84,7 +85,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--config", help="YAML file of PlanParams; flags given here override it")
     p.add_argument("--out", help="output folder (default ./gridplan-out/<map name>/)")
     p.add_argument("--format", default=",".join(_formats()),
-                   help="comma-separated outputs among json,csv,geojson,nav2,png,svg (plan.json is always written)")
+                   help="comma-separated outputs among json,csv,geojson,nav2,png,svg,html (plan.json is always written)")
+    p.add_argument("--no-html", dest="no_html", action="store_true", help="do not write plan.html (the page viewer)")
     p.add_argument("--quiet", action="store_true", help="no progress bars, no summary")
 
     i = sub.add_parser("info", help="what the loader sees in a map, and a picture of it")
@@ -105,6 +107,10 @@ def build_parser() -> argparse.ArgumentParser:
     r = sub.add_parser("report", help="the paper's Tables 1-4 from a sweep's results")
     r.add_argument("results_dir")
     r.add_argument("--out", help="folder for report.md, report.csv, rl.png (default: the results folder)")
+
+    v = sub.add_parser("view", help="rewrite PLAN_DIR/plan.html (the page viewer) from its plan.json")
+    v.add_argument("plan_dir")
+    v.add_argument("--map", help="the plan's map file (default: plan.json's map.source)")
     return parser
 
 
@@ -217,6 +223,8 @@ def _cmd_plan(args) -> int:
 
     params = _plan_params(args)
     formats = tuple(f.strip() for f in args.format.split(",") if f.strip())
+    if args.no_html:
+        formats = tuple(f for f in formats if f != "html")
     unknown = sorted(set(formats) - set(FORMATS))
     if unknown:
         raise GridplanError(f"unknown output format {unknown[0]!r}; known: {', '.join(FORMATS)}")
@@ -313,6 +321,14 @@ def _cmd_sweep(args) -> int:
     return 1 if outcome.failed else 0
 
 
+def _cmd_view(args) -> int:
+    with _signals_held():           # OpenCV's, NumPy's and numba's extensions load here
+        from gridplan.viewer import write_page
+
+    print(write_page(args.plan_dir, args.map))
+    return 0
+
+
 def _cmd_report(args) -> int:
     with _signals_held():
         from gridplan.report import write_report
@@ -404,10 +420,11 @@ def main(argv=None) -> int:
     sys.unraisablehook = _unraisable_hook(default_hook)
     try:
         args = build_parser().parse_args(argv)
-        commands = {"plan": _cmd_plan, "info": _cmd_info, "sweep": _cmd_sweep, "report": _cmd_report}
+        commands = {"plan": _cmd_plan, "info": _cmd_info, "sweep": _cmd_sweep, "report": _cmd_report,
+                    "view": _cmd_view}
         status = commands[args.command](args)
         _check_signals()
-        if argv is None and args.command in ("plan", "info"):
+        if argv is None and args.command in ("plan", "info", "view"):
             _leave(status)
         return status
     except GridplanError as exc:
@@ -448,7 +465,7 @@ def _leave(status: int) -> None:
 def _command_of(argv) -> str | None:
     """The subcommand named on the command line (for messages), or None."""
     words = sys.argv[1:] if argv is None else list(argv)
-    return next((w for w in words if w in ("plan", "info", "sweep", "report")), None)
+    return next((w for w in words if w in ("plan", "info", "sweep", "report", "view")), None)
 
 
 if __name__ == "__main__":

@@ -1,7 +1,8 @@
 """Plan files: plan.json (versioned schema), routes.csv, routes.geojson, Nav2 waypoints,
 runs.csv, plan.png and plan.svg. Every file is rendered in memory first and then written
 atomically (a temporary file in the same folder, then a rename), so a failed or interrupted
-run leaves no half-written file.
+run leaves no half-written file. plan.html, a page to look at the plan in a browser, is
+``gridplan.viewer``'s.
 
 plan.json schema ``gridplan.plan/1`` (lengths in metres, coordinates in the map's world frame):
 ``schema, version, map{source, width_px, height_px, resolution_m, origin, free_cells,
@@ -45,7 +46,7 @@ from gridplan.errors import GridplanError
 SCHEMA = "gridplan.plan/1"
 # libyaml's emitter where PyYAML has it: the same bytes as yaml.safe_dump here, 6x faster
 _YAML_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
-FORMATS = ("json", "csv", "geojson", "nav2", "png", "svg")
+FORMATS = ("json", "csv", "geojson", "nav2", "png", "svg", "html")
 
 
 def _umask() -> int:
@@ -228,7 +229,8 @@ def render_files(plan, formats=FORMATS) -> dict[str, bytes]:
     unknown = sorted(set(formats) - set(FORMATS))
     if unknown:
         raise GridplanError(f"unknown output format {unknown[0]!r}; known: {', '.join(FORMATS)}")
-    files = {"plan.json": json.dumps(plan_to_dict(plan), indent=1).encode(), "runs.csv": runs_csv(plan)}
+    plan_json = plan_to_dict(plan)
+    files = {"plan.json": json.dumps(plan_json, indent=1).encode(), "runs.csv": runs_csv(plan)}
     if "csv" in formats:
         files["routes.csv"] = routes_csv(plan)
     if "geojson" in formats:
@@ -238,6 +240,10 @@ def render_files(plan, formats=FORMATS) -> dict[str, bytes]:
             files[f"waypoints_robot{k + 1}.yaml"] = nav2_waypoints(plan, k)
     pictures = _figure_bytes(plan, [fmt for fmt in ("png", "svg") if fmt in formats])
     files.update({f"plan.{fmt}": data for fmt, data in pictures.items()})
+    if "html" in formats:  # the page viewer (gridplan.viewer), beside plan.png
+        from gridplan.viewer import render_html
+
+        files["plan.html"] = render_html(plan, plan_json)
     return files
 
 

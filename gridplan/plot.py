@@ -122,8 +122,10 @@ def plot_map(grid, *, reachable=None, start_xy=None, marks=(), ax=None):
     return ax
 
 
-def plot_plan(plan, ax=None):
-    """The map, the certified covered area shaded, guards, each robot's route, the start."""
+def plan_layers(plan):
+    """``(grid, workspace, unseen)`` a plan is drawn with: the planner's own map and workspace,
+    or for a plan read back from files the map reloaded from ``map.source`` and the same
+    workspace made again; ``unseen`` (bool HxW) the reachable free cells unseen on the raw map."""
     from gridplan.cleanup import map_cleanup
     from gridplan.maps import load_map
     from gridplan.params import PlanParams
@@ -141,6 +143,12 @@ def plot_plan(plan, ax=None):
                             cleanup=map_cleanup(grid, params))
     unseen = np.zeros(grid.shape, dtype=bool)
     unseen[tuple(_raw_unseen_rc(plan, grid, ws).T)] = True
+    return grid, ws, unseen
+
+
+def plot_plan(plan, ax=None):
+    """The map, the certified covered area shaded, guards, each robot's route, the start."""
+    grid, ws, unseen = plan_layers(plan)
     marks = [(ws.reachable & ~ws.targets, DROPPED_RGB, "not targets (clean-up)")] if ws.cleanup is not None else []
     marks.append((unseen, RAW_UNSEEN_RGB, f"unseen on the raw map ({int(unseen.sum())} cells)"))
     ax = plot_map(grid, reachable=ws.targets, marks=marks, ax=ax)

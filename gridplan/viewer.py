@@ -1,0 +1,216 @@
+"""A plan as one self-contained web page (``plan.html``): the map raster embedded as PNG tiles
+(a pyramid: downsampled for the overview, full resolution when zoomed in), guards and routes
+as SVG, the script and style inlined from ``gridplan/viewer_assets``. No network access.
+
+The page's data is one JSON blob (``<script id="plan-data" type="application/json">``):
+``map{width_px, height_px, resolution_m, origin, extent[x0, x1, y0, y1]}``, ``layers``
+(per raster layer the levels of ``_levels``: ``{factor, tiles[{x, y, w, h, png}]}``, in level
+pixels, an empty tile left out), ``guards[[x, y, robot, stop, row, col], ...]`` (robot and
+stop 1-based, 0 when no robot visits it), ``robots[{robot, colour, length_m, time_s, stops,
+dock, path}]``, ``range_m``, ``range_px``, ``sight`` (the certificate's masks as tiles,
+``sight_tiles``: the page counts the target cells a hovered guard sees, exactly, and those
+no other guard sees, and shows them), ``summary`` lines, and plan.json's optional ``zones`` (each
+``{kind, polygon: [[x, y], ...]}`` or ``{kind, rect: [x0, y0, x1, y1]}``) and ``floors``
+(``[{name}]``; a guard, robot or zone with a ``floor`` key shows on that floor only), passed
+through as they are.
+
+>>> _levels((800, 1280))
+[1, 2]
+"""
+from __future__ import annotations
+
+import base64
+import dataclasses
+import html
+import json
+import logging
+import re
+from importlib import resources
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from gridplan.errors import MapError
+from gridplan.plot import (DROPPED_RGB, RAW_UNSEEN_RGB, REACHABLE_ALPHA, REACHABLE_RGB, ROUTE_COLOURS,
+                           map_image, plan_layers)
+
+log = logging.getLogger(__name__)
+
+TILE_PX = 1024        # tiles of a level are at most this many pixels a side
+OVERVIEW_PX = 1024    # the coarsest level fits in this many pixels a side
+ASSETS = ("viewer.html", "viewer.css", "viewer.js")
+
+
+def _levels(shape) -> list[int]:
+    """Cells per side of a level's pixel, finest first: 1, 2, 4, ... until the level fits
+    ``OVERVIEW_PX`` a side."""
+    factors = [1]
+    while max(-(-shape[0] // factors[-1]), -(-shape[1] // factors[-1])) > OVERVIEW_PX:
+        factors.append(2 * factors[-1])
+    return factors
+
+
+def _block_fraction(mask: np.ndarray, f: int) -> np.ndarray:
+    """The fraction of each ``f`` x ``f`` block's cells that ``mask`` holds (blocks past the
+    edge padded with False), float32 ``(ceil(H / f), ceil(W / f))``."""
+    if f == 1:
+        return mask.astype(np.float32)
+    H, W = mask.shape
+    padded = np.zeros((-(-H // f) * f, -(-W // f) * f), dtype=np.uint8)
+    padded[:H, :W] = mask
+    h, w = padded.shape[0] // f, padded.shape[1] // f
+    return padded.reshape(h, f, w, f).sum(axis=(1, 3), dtype=np.float32) / (f * f)
+
+
+def _overlay(mask: np.ndarray, rgb, f: int, *, mean_alpha: float | None = None) -> np.ndarray | None:
+    """RGBA of one mask at level ``f``: ``rgb`` where a block holds any cell of the mask (opaque),
+    or with ``mean_alpha`` a tint of that alpha times the block's fraction; None when empty."""
+    if not mask.any():
+        return None
+    fraction = _block_fraction(mask, f)
+    alpha = fraction * mean_alpha if mean_alpha is not None else (fraction > 0)
+    image = np.empty((*fraction.shape, 4), dtype=np.uint8)
+    image[..., :3] = np.rint(np.asarray(rgb) * 255).astype(np.uint8)
+    image[..., 3] = np.rint(np.asarray(alpha, dtype=np.float32) * 255).astype(np.uint8)
+    return image
+
+
+def _png(rgba: np.ndarray) -> str:
+    ok, data = cv2.imencode(".png", cv2.cvtColor(rgba, cv2.COLOR_RGBA2BGRA), [cv2.IMWRITE_PNG_COMPRESSION, 6])
+    assert ok
+    return base64.b64encode(data.tobytes()).decode("ascii")
+
+
+def _tiles(image: np.ndarray | None) -> list[dict]:
+    """The non-empty ``TILE_PX`` tiles of one level's RGBA image, each a base64 PNG."""
+    if image is None:
+        return []
+    tiles = []
+    for y in range(0, image.shape[0], TILE_PX):
+        for x in range(0, image.shape[1], TILE_PX):
+            tile = image[y:y + TILE_PX, x:x + TILE_PX]
+            if tile[..., 3].any():
+                tiles.append({"x": x, "y": y, "w": tile.shape[1], "h": tile.shape[0], "png": _png(tile)})
+    return tiles
+
+
+def raster_layers(grid, ws, unseen) -> dict:
+    """The page's raster layers (map, targets, not targets, unseen), each a pyramid of tiles."""
+    dropped = ws.reachable & ~ws.targets
+    layers = {"map": [], "targets": [], "dropped": [], "unseen": []}
+    for f in _levels(grid.shape):
+        images = {"map": map_image(grid, factor=f),
+                  "targets": _overlay(ws.targets, REACHABLE_RGB, f, mean_alpha=REACHABLE_ALPHA),
+                  "dropped": _overlay(dropped, DROPPED_RGB, f),
+                  "unseen": _overlay(unseen, RAW_UNSEEN_RGB, f)}
+        for name, image in images.items():
+            layers[name].append({"factor": f, "tiles": _tiles(image)})
+    return layers
+
+
+def sight_tiles(ws) -> list[dict]:
+    """The certificate's masks at full resolution for the page to count a guard's cells
+    exactly (its script walks the same segments as ``gridplan.kernels.exact``): one grey
+    level per cell, 0 blocks sight, 1 free (does not block sight), 2 a target, in
+    ``TILE_PX`` PNG tiles."""
+    free = np.asarray(ws.sight_free, dtype=bool)
+    grey = free.astype(np.uint8) + (np.asarray(ws.targets, dtype=bool) & free)
+    tiles = []
+    for y in range(0, grey.shape[0], TILE_PX):
+        for x in range(0, grey.shape[1], TILE_PX):
+            tile = grey[y:y + TILE_PX, x:x + TILE_PX]
+            ok, data = cv2.imencode(".png", tile, [cv2.IMWRITE_PNG_COMPRESSION, 6])
+            tiles.append({"x": x, "y": y, "w": tile.shape[1], "h": tile.shape[0],
+                          "png": base64.b64encode(data.tobytes()).decode("ascii")})
+    return tiles
+
+
+def _stops(plan) -> tuple[np.ndarray, np.ndarray]:
+    """Each guard's robot and stop number (1-based; 0 where no robot visits it)."""
+    robot = np.zeros(len(plan.guards_xy), dtype=np.int64)
+    stop = np.zeros(len(plan.guards_xy), dtype=np.int64)
+    for k, route in enumerate(plan.robots):
+        g = np.asarray(route.guards, dtype=np.int64)
+        robot[g] = k + 1
+        stop[g] = np.arange(1, len(g) + 1)
+    return robot, stop
+
+
+def page_data(plan, plan_json: dict) -> dict:
+    """The page's JSON blob of a plan (``plan_json``: its plan.json, for the optional keys)."""
+    grid, ws, unseen = plan_layers(plan)
+    x0, y0 = float(grid.origin[0]), float(grid.origin[1])
+    H, W = grid.shape
+    res = float(grid.resolution_m)
+    robot, stop = _stops(plan)
+    guards = [[round(float(x), 3), round(float(y), 3), int(k), int(s), int(r), int(c)]
+              for (x, y), k, s, (r, c) in zip(plan.guards_xy, robot, stop, plan.guards_rc)]
+    robots = [{"robot": k + 1, "colour": ROUTE_COLOURS[k % len(ROUTE_COLOURS)],
+               "length_m": round(route.length_m, 2), "time_s": None if route.time_s is None else round(route.time_s, 1),
+               "stops": len(route.guards), "dock": [round(float(v), 3) for v in dock],
+               "path": [[round(float(x), 3), round(float(y), 3)] for x, y in route.path_xy],
+               **({"floor": r["floor"]} if "floor" in r else {})}
+              for k, (route, dock, r) in enumerate(zip(plan.robots, plan.docks_xy, plan_json["robots"]))]
+    cert = plan.certificate
+    return {
+        "title": f"{Path(str(plan.map_summary['source'])).name}: {len(plan.robots)} robots, "
+                 f"{len(plan.guards_xy)} guards, range {plan.params['range_m']:g} m",
+        "map": {"width_px": W, "height_px": H, "resolution_m": res, "origin": [x0, y0],
+                "extent": [x0, x0 + W * res, y0, y0 + H * res]},
+        "range_m": float(plan.params["range_m"]),
+        "range_px": float(plan.certificate.get("range_px", plan.params["range_m"] / res)),
+        "layers": raster_layers(grid, ws, unseen),
+        "sight": sight_tiles(ws),
+        "counts": {"targets": int(ws.targets.sum()), "dropped": int((ws.reachable & ~ws.targets).sum()),
+                   "unseen": int(unseen.sum())},
+        "guards": guards,
+        "robots": robots,
+        "summary": [f"coverage {cert['fraction']:.2%} of the targets (certified), raw map "
+                    f"{cert.get('raw_fraction', cert['fraction']):.2%}",
+                    f"longest route {plan.longest_m:.1f} m, total {plan.total_m:.1f} m"
+                    + ("" if plan.longest_s is None else f", longest mission {plan.longest_s / 60:.1f} min")],
+        "zones": plan_json.get("zones"),
+        "floors": plan_json.get("floors"),
+    }
+
+
+def _asset(name: str) -> str:
+    return resources.files("gridplan").joinpath("viewer_assets", name).read_text(encoding="utf-8")
+
+
+def render_html(plan, plan_json: dict) -> bytes:
+    """The page of a plan: the template with its style, script, title and data inlined."""
+    template, style, script = (_asset(name) for name in ASSETS)
+    data = page_data(plan, plan_json)
+    parts = {"/*STYLE*/": style, "/*SCRIPT*/": script, "__TITLE__": html.escape(data["title"]),
+             "/*DATA*/": json.dumps(data, separators=(",", ":")).replace("</", "<\\/")}
+    return re.sub("|".join(re.escape(k) for k in parts), lambda m: parts[m.group(0)], template).encode("utf-8")
+
+
+def write_page(plan_dir, map_path=None) -> Path:
+    """Rewrite ``plan_dir/plan.html`` from its plan.json (a plan saved before, or edited) and
+    return its path. The raster comes from the map file: ``map_path``, or plan.json's
+    ``map.source``; a missing file or one of another size is a ``MapError`` naming it."""
+    from gridplan.maps import load_map
+    from gridplan.outputs import atomic_write, read_plan_json
+    from gridplan.result import Plan
+
+    plan_dir = Path(plan_dir)
+    data = read_plan_json(plan_dir)
+    try:
+        plan = Plan.from_dict(data)
+    except (KeyError, TypeError, ValueError) as exc:
+        raise MapError(f"{plan_dir / 'plan.json'}: not a readable plan (missing or bad {exc})") from None
+    source = Path(map_path if map_path is not None else str(data["map"]["source"]))
+    if not source.is_file():
+        raise MapError(f"{source}: the plan's map file is not there (plan.json map.source); "
+                       "give it with --map")
+    grid = load_map(source, resolution_m=data["map"]["resolution_m"],
+                    free_threshold=(plan.params.get("map") or {}).get("free_threshold"))
+    if grid.shape != (data["map"]["height_px"], data["map"]["width_px"]):
+        raise MapError(f"{source}: {grid.shape[1]}x{grid.shape[0]} px, but the plan was made on a "
+                       f"{data['map']['width_px']}x{data['map']['height_px']} px map")
+    page = render_html(dataclasses.replace(plan, grid=grid), data)
+    atomic_write(plan_dir / "plan.html", page)
+    return plan_dir / "plan.html"

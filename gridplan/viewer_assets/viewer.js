@@ -1,0 +1,475 @@
+// gridplan plan viewer: the page's data is the JSON blob #plan-data (gridplan/viewer.py).
+// Screen <- world: u = x, v = -y (SVG user units, metres); the view is the (u, v) at the
+// top-left corner of #view and the scale in CSS pixels per metre.
+(function () {
+  "use strict";
+  const data = JSON.parse(document.getElementById("plan-data").textContent);
+  const SVGNS = "http://www.w3.org/2000/svg";
+  const $ = (id) => document.getElementById(id);
+  const viewEl = $("view"), canvas = $("raster"), svg = $("vector"), tip = $("tip");
+  const ctx = canvas.getContext("2d");
+  const [X0, X1, Y0, Y1] = data.map.extent;
+  const RES = data.map.resolution_m;
+  const RASTERS = ["map", "targets", "dropped", "unseen"];
+  const MAX_PX_PER_CELL = 64;
+  const GUARD_PX = 4;  // radius of a guard's mark in CSS pixels (plan.png's markersize 4 at 150 dpi)
+  const state = { u: X0, v: -Y1, scale: 1 };
+  const shown = { map: true, targets: true, dropped: true, unseen: true, zones: true, guards: true };
+  const robotShown = data.robots.map(() => true);
+  const floors = Array.isArray(data.floors) && data.floors.length ? data.floors : null;
+  let floor = 0;
+  let frame = 0;
+  let markScale = 0;
+  const api = { ready: false, data: data, draws: 0 };
+  window.gridplanViewer = api;
+
+  // ---- raster pyramid ----
+  function tileReady(tile) {
+    if (tile.img === undefined) {
+      tile.img = new Image();
+      tile.img.src = "data:image/png;base64," + tile.png;
+      tile.loading = tile.img.decode().then(() => { tile.ok = true; tile.png = null; request(); },
+        () => { tile.failed = true; });
+    }
+    return tile.ok === true;
+  }
+
+  function levelFor(levels, cellsPerPx) {
+    let pick = levels[0];
+    for (const level of levels) if (level.factor <= cellsPerPx) pick = level;
+    return pick;
+  }
+
+  function drawRaster(w, h, dpr) {
+    const s = state.scale;
+    ctx.setTransform(1, 0, 0, 1, 0, 0);
+    ctx.clearRect(0, 0, canvas.width, canvas.height);
+    ctx.setTransform(dpr * s, 0, 0, dpr * s, -state.u * dpr * s, -state.v * dpr * s);
+    const cellsPerPx = 1 / (RES * s * dpr);
+    ctx.imageSmoothingEnabled = cellsPerPx > 1;
+    const u0 = state.u, u1 = state.u + w / s, v0 = state.v, v1 = state.v + h / s;
+    let finest = Infinity;
+    for (const name of RASTERS) {
+      if (!shown[name]) continue;
+      const levels = data.layers[name];
+      const coarse = levels[levels.length - 1];
+      const cf = coarse.factor * RES;
+      const overview = coarse.tiles[0];
+      const overviewOk = overview !== undefined && tileReady(overview);
+      const level = levelFor(levels, cellsPerPx);
+      const lf = level.factor * RES;
+      for (const t of level.tiles) {
+        const tu = X0 + t.x * lf, tv = -Y1 + t.y * lf, tw = t.w * lf, th = t.h * lf;
+        if (tu > u1 || tu + tw < u0 || tv > v1 || tv + th < v0) continue;
+        if (tileReady(t)) {
+          ctx.drawImage(t.img, tu, tv, tw, th);
+          finest = Math.min(finest, level.factor);
+        } else if (overviewOk) {  // the overview's part of the tile until the tile is decoded
+          const sx = (tu - X0) / cf, sy = (tv + Y1) / cf;
+          ctx.drawImage(overview.img, sx, sy, Math.min(tw / cf, overview.w - sx), Math.min(th / cf, overview.h - sy),
+            tu, tv, Math.min(tw, (overview.w - sx) * cf), Math.min(th, (overview.h - sy) * cf));
+          finest = Math.min(finest, coarse.factor);
+        }
+      }
+    }
+    api.levelShown = finest === Infinity ? null : finest;
+    if (highlight) {
+      ctx.imageSmoothingEnabled = false;
+      ctx.drawImage(highlight.canvas, highlight.u, highlight.v, highlight.size, highlight.size);
+    }
+  }
+
+  // ---- what a guard sees: the certificate's exact relation on the sight tiles ----
+  // Cell values: 0 blocks sight, 1 free, 2 a target (gridplan.viewer.sight_tiles).
+  const H = data.map.height_px, W = data.map.width_px, RPX = data.range_px, R = Math.floor(RPX);
+  function sightTile(tile) {
+    if (!tile.loading) {
+      const img = new Image();
+      img.src = "data:image/png;base64," + tile.png;
+      tile.loading = img.decode().then(() => {
+        const c = document.createElement("canvas");
+        c.width = tile.w;
+        c.height = tile.h;
+        const g = c.getContext("2d", { willReadFrequently: true });
+        g.drawImage(img, 0, 0);
+        const rgba = g.getImageData(0, 0, tile.w, tile.h).data;
+        tile.cells = new Uint8Array(tile.w * tile.h);
+        for (let k = 0; k < tile.cells.length; k++) tile.cells[k] = rgba[4 * k];
+        tile.png = null;
+      });
+    }
+    return tile.loading;
+  }
+  // the cells of rows r0..r1, columns c0..c1 (clipped to the map) as one array, off-map 0
+  function sightWindow(r0, c0, r1, c1) {
+    const tiles = data.sight.filter((t) => t.y <= r1 && t.y + t.h > r0 && t.x <= c1 && t.x + t.w > c0);
+    return Promise.all(tiles.map(sightTile)).then(() => {
+      const w = c1 - c0 + 1, cells = new Uint8Array(w * (r1 - r0 + 1));
+      for (const t of tiles) {
+        for (let r = Math.max(r0, t.y); r <= Math.min(r1, t.y + t.h - 1); r++) {
+          const a = Math.max(c0, t.x), b = Math.min(c1, t.x + t.w - 1);
+          if (a > b) continue;
+          const from = (r - t.y) * t.w + (a - t.x);
+          cells.set(t.cells.subarray(from, from + b - a + 1), (r - r0) * w + (a - c0));
+        }
+      }
+      return { r0: r0, c0: c0, w: w, h: r1 - r0 + 1, cells: cells };
+    });
+  }
+  // kernels/exact.py's segment_free: every cell whose interior the centre-to-centre segment
+  // crosses (integer crossing parameters) does not block sight; off the window blocks
+  function segmentFree(win, gr, gc, r1, c1) {
+    const at = (r, c) => {
+      const y = r - win.r0, x = c - win.c0;
+      return y >= 0 && y < win.h && x >= 0 && x < win.w && win.cells[y * win.w + x] > 0;
+    };
+    if (!at(gr, gc)) return false;
+    const adr = Math.abs(r1 - gr), adc = Math.abs(c1 - gc);
+    const sr = r1 > gr ? 1 : -1, sc = c1 > gc ? 1 : -1;
+    const stepC = Math.max(adr, 1), stepR = Math.max(adc, 1);
+    let r = gr, c = gc, i = 1, j = 1;
+    while (i <= adc || j <= adr) {
+      const tc = i <= adc ? (2 * i - 1) * stepC : -1;
+      const tr = j <= adr ? (2 * j - 1) * stepR : -1;
+      if (tr < 0 || (tc >= 0 && tc < tr)) { c += sc; i += 1; }
+      else if (tc < 0 || tr < tc) { r += sr; j += 1; }
+      else { r += sr; c += sc; i += 1; j += 1; }
+      if (!at(r, c)) return false;
+    }
+    return true;
+  }
+  const sightCache = new Map(), sightDone = new Map();
+  // {sees, only, cells: [[r, c, only?], ...]}: the targets guard i sees exactly, and which of
+  // them no other guard sees (the guards within twice the range checked)
+  function sight(i) {
+    if (sightCache.has(i)) return sightCache.get(i);
+    const g = data.guards[i], gr = g[4], gc = g[5];
+    const near = [];
+    data.guards.forEach((o, k) => {
+      const dr = o[4] - gr, dc = o[5] - gc;
+      if (k !== i && dr * dr + dc * dc <= 4 * RPX * RPX) near.push(o);
+    });
+    const result = sightWindow(Math.max(gr - 2 * R, 0), Math.max(gc - 2 * R, 0),
+      Math.min(gr + 2 * R, H - 1), Math.min(gc + 2 * R, W - 1)).then((win) => {
+      const cells = [];
+      let only = 0;
+      for (let dr = -R; dr <= R; dr++) {
+        for (let dc = -R; dc <= R; dc++) {
+          const r = gr + dr, c = gc + dc;
+          if (dr * dr + dc * dc > RPX * RPX || r < 0 || r >= H || c < 0 || c >= W) continue;
+          if (win.cells[(r - win.r0) * win.w + (c - win.c0)] !== 2 || !segmentFree(win, gr, gc, r, c)) continue;
+          const alone = !near.some((o) => {
+            const er = r - o[4], ec = c - o[5];
+            return er * er + ec * ec <= RPX * RPX && segmentFree(win, o[4], o[5], r, c);
+          });
+          only += alone;
+          cells.push(r, c, alone ? 1 : 0);
+        }
+      }
+      const s = { sees: cells.length / 3, only: only, cells: cells, r: gr, c: gc };
+      sightDone.set(i, s);
+      return s;
+    });
+    sightCache.set(i, result);
+    return result;
+  }
+  // the cells a guard sees painted over the map: seen by others too blue, by it alone purple
+  let highlight = null;
+  function showSight(i) {
+    sight(i).then((s) => {
+      if (hovered !== i) return;
+      const size = 2 * R + 1, img = new ImageData(size, size);
+      for (let k = 0; k < s.cells.length; k += 3) {
+        const p = 4 * ((s.cells[k] - s.r + R) * size + (s.cells[k + 1] - s.c + R));
+        img.data.set(s.cells[k + 2] ? [150, 40, 200, 170] : [40, 90, 230, 110], p);
+      }
+      const c = document.createElement("canvas");
+      c.width = c.height = size;
+      c.getContext("2d").putImageData(img, 0, 0);
+      highlight = { canvas: c, u: X0 + (s.c - R) * RES, v: -Y1 + (s.r - R) * RES, size: size * RES };
+      request();
+    });
+  }
+  let hovered = null;
+
+  // ---- vector layers ----
+  function el(name, attrs, parent) {
+    const node = document.createElementNS(SVGNS, name);
+    for (const k in attrs) node.setAttribute(k, attrs[k]);
+    if (parent) parent.appendChild(node);
+    return node;
+  }
+  const onFloor = (item) => !floors || item == null || item === floors[floor].name || item === floor;
+  const fmt = (v, d) => Number(v).toFixed(d);
+  const esc = (v) => String(v).replace(/[&<>"']/g, (ch) => "&#" + ch.charCodeAt(0) + ";");
+  const robotText = (r) => `robot ${r.robot}: ${fmt(r.length_m, 1)} m, ${r.stops} stops` +
+    (r.time_s == null ? "" : `, ${fmt(r.time_s / 60, 1)} min`);
+
+  const routeEls = data.robots.map((r, k) => {
+    const d = r.path.map((p, i) => (i ? "L" : "M") + p[0] + " " + (-p[1])).join("");
+    return el("path", { class: "route", d: d || "M0 0", stroke: r.colour, "data-robot": k + 1 }, $("routes"));
+  });
+  const guardEls = data.guards.map((g, i) => el("circle", {
+    class: "guard", cx: g[0], cy: -g[1], "data-i": i,
+    fill: g[2] ? data.robots[g[2] - 1].colour : "#fff" }, $("guards")));
+  const STAR = Array.from({ length: 10 }, (_, i) => {
+    const a = Math.PI / 2 + i * Math.PI / 5, r = i % 2 ? 3.6 : 9;
+    return fmt(r * Math.cos(a), 2) + "," + fmt(-r * Math.sin(a), 2);
+  }).join(" ");
+  const docks = [];
+  data.robots.forEach((r) => {
+    if (!docks.some((d) => d[0] === r.dock[0] && d[1] === r.dock[1])) docks.push(r.dock);
+  });
+  const dockEls = docks.map((d) => el("polygon", { class: "dock", points: STAR, "data-x": d[0], "data-y": d[1] }, $("docks")));
+  const zones = Array.isArray(data.zones) ? data.zones : [];
+  const zoneEls = zones.map((z, i) => {
+    const pts = z.polygon || z.points || (z.rect && [[z.rect[0], z.rect[1]], [z.rect[2], z.rect[1]],
+      [z.rect[2], z.rect[3]], [z.rect[0], z.rect[3]]]) || [];
+    return el("polygon", { class: "zone " + String(z.kind || ""), "data-zone": i,
+      points: pts.map((p) => p[0] + "," + (-p[1])).join(" ") }, $("zones"));
+  });
+
+  function applyVisibility() {
+    routeEls.forEach((e, k) => e.classList.toggle("hidden", !robotShown[k] || !onFloor(data.robots[k].floor)));
+    const gf = data.guard_floors;
+    guardEls.forEach((e, i) => {
+      const g = data.guards[i];
+      const visible = shown.guards && (g[2] === 0 || robotShown[g[2] - 1]) && onFloor(gf ? gf[i] : null);
+      e.classList.toggle("hidden", !visible);
+    });
+    zoneEls.forEach((e, i) => e.classList.toggle("hidden", !shown.zones || !onFloor(zones[i].floor)));
+    request();
+  }
+
+  // ---- panel ----
+  function checkbox(parent, label, checked, onChange, swatch) {
+    const row = document.createElement("label");
+    const box = document.createElement("input");
+    box.type = "checkbox";
+    box.checked = checked;
+    box.addEventListener("change", () => onChange(box.checked));
+    row.appendChild(box);
+    if (swatch) {
+      const sw = document.createElement("span");
+      sw.className = "swatch";
+      sw.style.background = swatch;
+      row.appendChild(sw);
+    }
+    row.appendChild(document.createTextNode(label));
+    parent.appendChild(row);
+    return box;
+  }
+  $("title").textContent = data.title;
+  for (const line of data.summary) $("summary").appendChild(document.createElement("div")).textContent = line;
+  const layerBox = $("layers");
+  const c = data.counts;
+  const layerRows = [["map", "map", null], ["targets", `targets (${c.targets} cells)`, "rgb(140,204,255)"],
+    ["dropped", `not targets, clean-up (${c.dropped} cells)`, "rgb(255,166,0)"],
+    ["unseen", `unseen on the raw map (${c.unseen} cells)`, "rgb(230,26,26)"]];
+  if (zones.length) layerRows.push(["zones", `zones (${zones.length})`, "rgba(200,0,0,0.4)"]);
+  layerRows.push(["guards", `guards (${data.guards.length})`, "#fff"]);
+  api.layerBoxes = {};
+  for (const [key, label, swatch] of layerRows) {
+    api.layerBoxes[key] = checkbox(layerBox, label, true, (on) => { shown[key] = on; applyVisibility(); }, swatch);
+    api.layerBoxes[key].dataset.layer = key;
+  }
+  api.robotBoxes = data.robots.map((r, k) => {
+    const box = checkbox($("robots"), robotText(r), true, (on) => { robotShown[k] = on; applyVisibility(); }, r.colour);
+    box.dataset.robot = k + 1;
+    return box;
+  });
+  if (floors) {
+    const select = $("floor");
+    floors.forEach((f, i) => {
+      const option = document.createElement("option");
+      option.value = i;
+      option.textContent = f.name != null ? String(f.name) : `floor ${i + 1}`;
+      select.appendChild(option);
+    });
+    select.hidden = false;
+    select.addEventListener("change", () => { floor = Number(select.value); applyVisibility(); });
+  }
+
+  // ---- view ----
+  function size() { return [viewEl.clientWidth, viewEl.clientHeight]; }
+  function clampScale(s) {
+    const [w, h] = size();
+    const fit = Math.min(w / (X1 - X0), h / (Y1 - Y0));
+    return Math.min(Math.max(s, fit / 8), MAX_PX_PER_CELL / RES);
+  }
+  function fit() {
+    const [w, h] = size();
+    const s = 0.98 * Math.min(w / (X1 - X0), h / (Y1 - Y0));
+    state.scale = s;
+    state.u = (X0 + X1) / 2 - w / (2 * s);
+    state.v = -(Y0 + Y1) / 2 - h / (2 * s);
+    request();
+  }
+  function zoomAt(px, py, factor) {
+    const s = clampScale(state.scale * factor);
+    const u = state.u + px / state.scale, v = state.v + py / state.scale;
+    state.scale = s;
+    state.u = u - px / s;
+    state.v = v - py / s;
+    request();
+  }
+  const NICE = [1, 2, 5];
+  function scaleBar() {
+    const target = 120 / state.scale;  // metres in about 120 px
+    const p = Math.pow(10, Math.floor(Math.log10(target)));
+    let length = p;
+    for (const n of NICE) if (n * p <= target) length = n * p;
+    $("scalebar-bar").style.width = (length * state.scale) + "px";
+    $("scalebar-label").textContent = (length >= 1 ? length : Number(length.toPrecision(1))) + " m";
+  }
+
+  function draw() {
+    frame = 0;
+    const [w, h] = size();
+    const dpr = window.devicePixelRatio || 1;
+    if (canvas.width !== Math.round(w * dpr) || canvas.height !== Math.round(h * dpr)) {
+      canvas.width = Math.round(w * dpr);
+      canvas.height = Math.round(h * dpr);
+    }
+    drawRaster(w, h, dpr);
+    const s = state.scale;
+    svg.setAttribute("viewBox", `${state.u} ${state.v} ${w / s} ${h / s}`);
+    svg.setAttribute("preserveAspectRatio", "none");
+    if (s !== markScale) {  // marks of a constant size on screen (an attribute: CSS rounds lengths)
+      markScale = s;
+      const r = String(GUARD_PX / s);
+      guardEls.forEach((e) => e.setAttribute("r", r));
+    }
+    dockEls.forEach((e) => e.setAttribute("transform",
+      `translate(${e.dataset.x} ${-e.dataset.y}) scale(${1 / s})`));
+    scaleBar();
+    api.draws += 1;
+  }
+  function request() { if (!frame) frame = requestAnimationFrame(draw); }
+
+  // ---- pointer: pan, zoom, hover, tap ----
+  function local(e) {
+    const r = viewEl.getBoundingClientRect();
+    return [e.clientX - r.left, e.clientY - r.top];
+  }
+  function showTip(e, html) {
+    const [px, py] = local(e);
+    tip.innerHTML = html;
+    tip.hidden = false;
+    const [w, h] = size();
+    tip.style.left = Math.min(px + 14, w - tip.offsetWidth - 4) + "px";
+    tip.style.top = Math.min(py + 14, h - tip.offsetHeight - 4) + "px";
+  }
+  function hideTip() {
+    tip.hidden = true;
+    $("range").setAttribute("visibility", "hidden");
+    if (hovered !== null || highlight) {
+      hovered = null;
+      highlight = null;
+      request();
+    }
+  }
+  function describe(target) {
+    if (target.classList.contains("guard")) {
+      const i = Number(target.dataset.i), g = data.guards[i];
+      const ring = $("range");
+      ring.setAttribute("cx", g[0]);
+      ring.setAttribute("cy", -g[1]);
+      ring.setAttribute("r", data.range_m);
+      ring.setAttribute("visibility", "visible");
+      const who = g[2] ? `robot ${g[2]}, stop ${g[3]}` : "no robot";
+      const counts = (s) => `sees ${s.sees} target cells exactly, ${s.only} of them no other guard`;
+      if (hovered !== i) {
+        hovered = i;
+        showSight(i);
+        sight(i).then((s) => {
+          const line = document.getElementById("tip-sight");
+          if (hovered === i && line) line.textContent = counts(s);
+        });
+      }
+      const done = sightDone.get(i);
+      return `<b>guard ${i}</b> &middot; ${who}<br>(${fmt(g[0], 2)}, ${fmt(g[1], 2)}) m<br>` +
+        `<span id="tip-sight">${done ? counts(done) : "counting the cells it sees&hellip;"}</span>`;
+    }
+    if (target.classList.contains("route")) {
+      const r = data.robots[Number(target.dataset.robot) - 1];
+      return `<b>robot ${r.robot}</b><br>${fmt(r.length_m, 1)} m, ${r.stops} stops` +
+        (r.time_s == null ? "" : `<br>${fmt(r.time_s / 60, 1)} min`);
+    }
+    if (target.classList.contains("zone")) {
+      const z = zones[Number(target.dataset.zone)];
+      return `<b>zone</b> ${esc(z.kind || "")}` + (z.name ? ` &middot; ${esc(z.name)}` : "");
+    }
+    return null;
+  }
+  let drag = null;
+  viewEl.addEventListener("pointerdown", (e) => {
+    if (e.button !== 0) return;
+    drag = { x: e.clientX, y: e.clientY, u: state.u, v: state.v, moved: false, id: e.pointerId };
+    viewEl.setPointerCapture(e.pointerId);
+    viewEl.classList.add("dragging");
+  });
+  viewEl.addEventListener("pointermove", (e) => {
+    const [px, py] = local(e);
+    $("coords").textContent = `x ${fmt(state.u + px / state.scale, 2)} m, y ${fmt(-(state.v + py / state.scale), 2)} m`;
+    if (drag && e.pointerId === drag.id) {
+      const dx = e.clientX - drag.x, dy = e.clientY - drag.y;
+      if (Math.abs(dx) + Math.abs(dy) > 3) drag.moved = true;
+      if (drag.moved) {
+        state.u = drag.u - dx / state.scale;
+        state.v = drag.v - dy / state.scale;
+        hideTip();
+        request();
+        return;
+      }
+    }
+    if (e.pointerType === "mouse" && !drag) {
+      const hit = document.elementFromPoint(e.clientX, e.clientY);
+      const html = hit && hit.closest && hit.closest("#vector") ? describe(hit) : null;
+      if (html) showTip(e, html); else hideTip();
+    }
+  });
+  function endDrag(e) {
+    if (!drag || e.pointerId !== drag.id) return;
+    const tapped = !drag.moved;
+    drag = null;
+    viewEl.classList.remove("dragging");
+    if (tapped) {  // a tap or click: describe what lies under it
+      const hit = document.elementFromPoint(e.clientX, e.clientY);
+      const html = hit ? describe(hit) : null;
+      if (html) showTip(e, html); else hideTip();
+    }
+  }
+  viewEl.addEventListener("pointerup", endDrag);
+  viewEl.addEventListener("pointercancel", endDrag);
+  viewEl.addEventListener("pointerleave", (e) => { if (!drag) hideTip(); });
+  viewEl.addEventListener("wheel", (e) => {
+    e.preventDefault();
+    const [px, py] = local(e);
+    const dy = e.deltaMode === 1 ? e.deltaY * 16 : e.deltaMode === 2 ? e.deltaY * 400 : e.deltaY;
+    zoomAt(px, py, Math.exp(-dy * 0.002));
+  }, { passive: false });
+  $("fit").addEventListener("click", fit);
+  window.addEventListener("resize", request);
+
+  // ---- for tests and scripts ----
+  api.fit = fit;
+  api.zoomAt = zoomAt;
+  api.setView = (u, v, scale) => { state.u = u; state.v = v; state.scale = scale; draw(); };
+  api.view = () => ({ left_x: state.u, top_y: -state.v, scale_px_per_m: state.scale });
+  api.worldToScreen = (x, y) => [(x - state.u) * state.scale, (-y - state.v) * state.scale];
+  api.draw = draw;
+  api.sight = (i) => sight(i).then((s) => ({ sees: s.sees, only: s.only }));
+
+  applyVisibility();
+  fit();
+  draw();
+  const overviews = RASTERS.filter((n) => shown[n]).map((n) => data.layers[n][data.layers[n].length - 1].tiles[0])
+    .filter((t) => t !== undefined);
+  overviews.forEach(tileReady);
+  Promise.all(overviews.map((t) => t.loading)).then(() => {
+    draw();
+    api.ready = true;
+    api.readyMs = performance.now();
+  });
+})();
