@@ -4,8 +4,9 @@ as SVG, the script and style inlined from ``gridplan/viewer_assets``. No network
 
 The page's data is one JSON blob (``<script id="plan-data" type="application/json">``):
 ``map{width_px, height_px, resolution_m, origin, extent[x0, x1, y0, y1]}``, ``layers``
-(per raster layer the levels of ``_levels``: ``{factor, tiles[{x, y, w, h, png}]}``, in level
-pixels, an empty tile left out), ``guards[[x, y, robot, stop, row, col], ...]`` (robot and
+(per raster layer its ``colour`` and the levels of ``_levels``: ``{factor, tiles[{x, y, w, h,
+png}]}``, in level pixels, grey PNGs: the map's grey, or the alpha of the layer's colour, an
+empty overlay tile left out), ``guards[[x, y, robot, stop, row, col], ...]`` (robot and
 stop 1-based, 0 when no robot visits it), ``robots[{robot, colour, length_m, time_s, stops,
 dock, path}]``, ``range_m``, ``range_px``, ``sight`` (the certificate's masks as tiles,
 ``sight_tiles``: the page counts the target cells a hovered guard sees, exactly, and those
@@ -32,8 +33,7 @@ import cv2
 import numpy as np
 
 from gridplan.errors import MapError
-from gridplan.plot import (DROPPED_RGB, RAW_UNSEEN_RGB, REACHABLE_ALPHA, REACHABLE_RGB, ROUTE_COLOURS,
-                           map_image, plan_layers)
+from gridplan.plot import DROPPED_RGB, RAW_UNSEEN_RGB, REACHABLE_ALPHA, REACHABLE_RGB, ROUTE_COLOURS, plan_layers
 
 log = logging.getLogger(__name__)
 
@@ -51,61 +51,62 @@ def _levels(shape) -> list[int]:
     return factors
 
 
-def _block_fraction(mask: np.ndarray, f: int) -> np.ndarray:
-    """The fraction of each ``f`` x ``f`` block's cells that ``mask`` holds (blocks past the
-    edge padded with False), float32 ``(ceil(H / f), ceil(W / f))``."""
-    if f == 1:
-        return mask.astype(np.float32)
-    H, W = mask.shape
-    padded = np.zeros((-(-H // f) * f, -(-W // f) * f), dtype=np.uint8)
-    padded[:H, :W] = mask
-    h, w = padded.shape[0] // f, padded.shape[1] // f
-    return padded.reshape(h, f, w, f).sum(axis=(1, 3), dtype=np.float32) / (f * f)
+def _halve(image: np.ndarray, *, keep_any: bool) -> np.ndarray:
+    """The next level of a uint8 level image: each 2 x 2 block's mean (rounded), or with
+    ``keep_any`` its maximum (a mark stays where any of its cells is); an odd edge padded
+    with its own last row or column."""
+    H, W = image.shape
+    even = cv2.copyMakeBorder(image, 0, H % 2, 0, W % 2, cv2.BORDER_REPLICATE)
+    if keep_any:
+        return even.reshape(even.shape[0] // 2, 2, even.shape[1] // 2, 2).max(axis=(1, 3))
+    return cv2.resize(even, (even.shape[1] // 2, even.shape[0] // 2), interpolation=cv2.INTER_AREA)
 
 
-def _overlay(mask: np.ndarray, rgb, f: int, *, mean_alpha: float | None = None) -> np.ndarray | None:
-    """RGBA of one mask at level ``f``: ``rgb`` where a block holds any cell of the mask (opaque),
-    or with ``mean_alpha`` a tint of that alpha times the block's fraction; None when empty."""
-    if not mask.any():
-        return None
-    fraction = _block_fraction(mask, f)
-    alpha = fraction * mean_alpha if mean_alpha is not None else (fraction > 0)
-    image = np.empty((*fraction.shape, 4), dtype=np.uint8)
-    image[..., :3] = np.rint(np.asarray(rgb) * 255).astype(np.uint8)
-    image[..., 3] = np.rint(np.asarray(alpha, dtype=np.float32) * 255).astype(np.uint8)
-    return image
-
-
-def _png(rgba: np.ndarray) -> str:
-    ok, data = cv2.imencode(".png", cv2.cvtColor(rgba, cv2.COLOR_RGBA2BGRA), [cv2.IMWRITE_PNG_COMPRESSION, 6])
+def _png(image: np.ndarray) -> str:
+    """A grey uint8 image as a base64 PNG (fast compression: the page is far under its budget)."""
+    ok, data = cv2.imencode(".png", image, [cv2.IMWRITE_PNG_COMPRESSION, 1])
     assert ok
     return base64.b64encode(data.tobytes()).decode("ascii")
 
 
-def _tiles(image: np.ndarray | None) -> list[dict]:
-    """The non-empty ``TILE_PX`` tiles of one level's RGBA image, each a base64 PNG."""
-    if image is None:
-        return []
+def _tiles(image: np.ndarray, *, skip_empty: bool) -> list[dict]:
+    """The ``TILE_PX`` tiles of one level's grey image, each a base64 PNG; with ``skip_empty``
+    the all-zero ones left out."""
     tiles = []
     for y in range(0, image.shape[0], TILE_PX):
         for x in range(0, image.shape[1], TILE_PX):
             tile = image[y:y + TILE_PX, x:x + TILE_PX]
-            if tile[..., 3].any():
+            if not skip_empty or tile.any():
                 tiles.append({"x": x, "y": y, "w": tile.shape[1], "h": tile.shape[0], "png": _png(tile)})
     return tiles
 
 
+def _grey_map(grid) -> np.ndarray:
+    """The map layer's grey levels, ``gridplan.plot.map_image``'s colours: free white,
+    unknown grey, blocked dark."""
+    grey = np.where(np.asarray(grid.free, dtype=bool), np.uint8(255), np.uint8(round(0.25 * 255)))
+    if grid.unknown is not None:
+        grey[np.asarray(grid.unknown, dtype=bool)] = round(0.6 * 255)
+    return grey
+
+
 def raster_layers(grid, ws, unseen) -> dict:
-    """The page's raster layers (map, targets, not targets, unseen), each a pyramid of tiles."""
-    dropped = ws.reachable & ~ws.targets
-    layers = {"map": [], "targets": [], "dropped": [], "unseen": []}
-    for f in _levels(grid.shape):
-        images = {"map": map_image(grid, factor=f),
-                  "targets": _overlay(ws.targets, REACHABLE_RGB, f, mean_alpha=REACHABLE_ALPHA),
-                  "dropped": _overlay(dropped, DROPPED_RGB, f),
-                  "unseen": _overlay(unseen, RAW_UNSEEN_RGB, f)}
-        for name, image in images.items():
-            layers[name].append({"factor": f, "tiles": _tiles(image)})
+    """The page's raster layers, each a pyramid of grey tiles (``_levels``): the map itself, and
+    the alpha of a colour over it (the page paints it) for the targets (a tint, averaged over a
+    block), the cells not targets and the unseen ones (shown where any cell of a block is)."""
+    alpha = np.uint8(round(255 * REACHABLE_ALPHA))
+    images = {"map": (_grey_map(grid), None, False),
+              "targets": (np.asarray(ws.targets, dtype=np.uint8) * alpha, REACHABLE_RGB, False),
+              "dropped": (np.asarray(ws.reachable & ~ws.targets, dtype=np.uint8) * np.uint8(255), DROPPED_RGB, True),
+              "unseen": (np.asarray(unseen, dtype=np.uint8) * np.uint8(255), RAW_UNSEEN_RGB, True)}
+    layers = {}
+    for name, (image, rgb, keep_any) in images.items():
+        levels, empty = [], rgb is not None and not image.any()
+        for f in _levels(grid.shape):
+            if f > 1:
+                image = _halve(image, keep_any=keep_any)
+            levels.append({"factor": f, "tiles": [] if empty else _tiles(image, skip_empty=rgb is not None)})
+        layers[name] = {"colour": None if rgb is None else [round(255 * v) for v in rgb], "levels": levels}
     return layers
 
 
@@ -115,15 +116,7 @@ def sight_tiles(ws) -> list[dict]:
     level per cell, 0 blocks sight, 1 free (does not block sight), 2 a target, in
     ``TILE_PX`` PNG tiles."""
     free = np.asarray(ws.sight_free, dtype=bool)
-    grey = free.astype(np.uint8) + (np.asarray(ws.targets, dtype=bool) & free)
-    tiles = []
-    for y in range(0, grey.shape[0], TILE_PX):
-        for x in range(0, grey.shape[1], TILE_PX):
-            tile = grey[y:y + TILE_PX, x:x + TILE_PX]
-            ok, data = cv2.imencode(".png", tile, [cv2.IMWRITE_PNG_COMPRESSION, 6])
-            tiles.append({"x": x, "y": y, "w": tile.shape[1], "h": tile.shape[0],
-                          "png": base64.b64encode(data.tobytes()).decode("ascii")})
-    return tiles
+    return _tiles(free.astype(np.uint8) + (np.asarray(ws.targets, dtype=bool) & free), skip_empty=False)
 
 
 def _stops(plan) -> tuple[np.ndarray, np.ndarray]:

@@ -24,7 +24,7 @@ def _polyline_length(path):
 
 def _check_outputs(out, robots):
     names = {p.name for p in out.iterdir()}
-    expected = {"plan.json", "routes.csv", "routes.geojson", "runs.csv", "plan.png", "plan.svg"}
+    expected = {"plan.json", "routes.csv", "routes.geojson", "runs.csv", "plan.png", "plan.svg", "plan.html"}
     expected |= {f"waypoints_robot{k}.yaml" for k in range(1, robots + 1)}
     assert expected <= names
     assert not [n for n in names if n.endswith(".tmp")]

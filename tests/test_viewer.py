@@ -34,9 +34,17 @@ def _browser():
 
 @pytest.fixture(scope="module")
 def plan_dir(tmp_path_factory):
-    """Map A planned by the command (3 robots), every output written, plan.html among them."""
+    """Map A planned by the command (3 robots) with ``--no-html``, then its page written by
+    ``gridplan view`` from plan.json (``test_cli`` checks that ``plan`` writes it by default)."""
+    import contextlib
+
     out = tmp_path_factory.mktemp("viewer") / "A"
-    assert main(["plan", "--out", str(out), "--robots", "3", "--routings", "4", "--quiet"]) == 0
+    assert main(["plan", "--out", str(out), "--robots", "3", "--routings", "4", "--quiet", "--no-html"]) == 0
+    assert (out / "plan.png").exists() and not (out / "plan.html").exists()
+    printed = io.StringIO()
+    with contextlib.redirect_stdout(printed):
+        assert main(["view", str(out)]) == 0
+    assert printed.getvalue().strip() == str(out / "plan.html")
     return out
 
 
@@ -223,7 +231,7 @@ def test_wheel_and_drag_change_the_view_box_and_fit_restores_it(page):
 
 
 def test_zooming_out_shows_the_overview_and_in_the_full_resolution(page):
-    levels = page.execute_script("return gridplanViewer.data.layers.map.map(l => l.factor)")
+    levels = page.execute_script("return gridplanViewer.data.layers.map.levels.map(l => l.factor)")
     assert levels == [1, 2]   # map A: 1280 x 800 cells, an overview of at most 1024 a side
     page.execute_script("gridplanViewer.fit(); gridplanViewer.zoomAt(0, 0, 1 / 3); gridplanViewer.draw()")
     assert page.execute_script("return gridplanViewer.levelShown") == 2
@@ -339,30 +347,18 @@ def test_zones_and_floors_show_when_plan_json_has_them(browser, plan_dir, loaded
     assert not [e for e in _console(browser) if e["level"] == "SEVERE"]
 
 
-def test_view_rewrites_the_page_and_no_html_skips_it(plan_dir, tmp_path, capsys):
-    import cv2
-
+def test_view_names_a_missing_or_wrong_map_and_writes_nothing(plan_dir, tmp_path, capsys):
     from gridplan.errors import MapError
+    from gridplan.maps import default_map_path
     from gridplan.viewer import write_page
 
-    room = np.full((40, 60), 255, np.uint8)
-    room[:, 30] = 0
-    room[18:24, 30] = 255
-    cv2.imwrite(str(tmp_path / "room.png"), room)
-    out = tmp_path / "out"
-    assert main(["plan", str(tmp_path / "room.png"), "--range", "1", "--robots", "2", "--routings", "2",
-                 "--out", str(out), "--no-html", "--quiet"]) == 0
-    assert (out / "plan.png").exists() and not (out / "plan.html").exists()
-    assert main(["view", str(out)]) == 0
-    assert capsys.readouterr().out.strip() == str(out / "plan.html")
-    assert b'id="plan-data"' in (out / "plan.html").read_bytes()
-    # the map gone: one line naming it, nothing written
-    (out / "plan.html").unlink()
-    (tmp_path / "room.png").rename(tmp_path / "moved.png")
-    assert main(["view", str(out)]) == 2
+    data = json.loads((plan_dir / "plan.json").read_text())
+    data["map"]["source"] = str(tmp_path / "gone.yaml")
+    (tmp_path / "plan.json").write_text(json.dumps(data))
+    assert main(["view", str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and "room.png" in err and "--map" in err
-    assert not (out / "plan.html").exists()
-    assert write_page(out, tmp_path / "moved.png") == out / "plan.html"
+    assert len(err.splitlines()) == 1 and "gone.yaml" in err and "--map" in err
+    assert not (tmp_path / "plan.html").exists()
     with pytest.raises(MapError, match="px map"):
-        write_page(plan_dir, tmp_path / "moved.png")
+        write_page(tmp_path, default_map_path().with_name("B.yaml"))
+    assert not (tmp_path / "plan.html").exists()

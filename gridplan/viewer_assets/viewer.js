@@ -24,14 +24,35 @@
   window.gridplanViewer = api;
 
   // ---- raster pyramid ----
-  function tileReady(tile) {
-    if (tile.img === undefined) {
-      tile.img = new Image();
-      tile.img.src = "data:image/png;base64," + tile.png;
-      tile.loading = tile.img.decode().then(() => { tile.ok = true; tile.png = null; request(); },
-        () => { tile.failed = true; });
+  // a tile's grey PNG decoded; an overlay's grey is the alpha of its layer's colour
+  function tileReady(tile, colour) {
+    if (tile.loading === undefined) {
+      const img = new Image();
+      img.src = "data:image/png;base64," + tile.png;
+      tile.loading = img.decode().then(() => {
+        tile.img = colour ? tinted(img, colour) : img;
+        tile.ok = true;
+        tile.png = null;
+        request();
+      });
     }
     return tile.ok === true;
+  }
+  function tinted(img, colour) {
+    const c = document.createElement("canvas");
+    c.width = img.width;
+    c.height = img.height;
+    const g = c.getContext("2d");
+    g.drawImage(img, 0, 0);
+    const pixels = g.getImageData(0, 0, c.width, c.height), d = pixels.data;
+    for (let k = 0; k < d.length; k += 4) {
+      d[k + 3] = d[k];
+      d[k] = colour[0];
+      d[k + 1] = colour[1];
+      d[k + 2] = colour[2];
+    }
+    g.putImageData(pixels, 0, 0);
+    return c;
   }
 
   function levelFor(levels, cellsPerPx) {
@@ -51,17 +72,17 @@
     let finest = Infinity;
     for (const name of RASTERS) {
       if (!shown[name]) continue;
-      const levels = data.layers[name];
+      const layer = data.layers[name], levels = layer.levels;
       const coarse = levels[levels.length - 1];
       const cf = coarse.factor * RES;
       const overview = coarse.tiles[0];
-      const overviewOk = overview !== undefined && tileReady(overview);
+      const overviewOk = overview !== undefined && tileReady(overview, layer.colour);
       const level = levelFor(levels, cellsPerPx);
       const lf = level.factor * RES;
       for (const t of level.tiles) {
         const tu = X0 + t.x * lf, tv = -Y1 + t.y * lf, tw = t.w * lf, th = t.h * lf;
         if (tu > u1 || tu + tw < u0 || tv > v1 || tv + th < v0) continue;
-        if (tileReady(t)) {
+        if (tileReady(t, layer.colour)) {
           ctx.drawImage(t.img, tu, tv, tw, th);
           finest = Math.min(finest, level.factor);
         } else if (overviewOk) {  // the overview's part of the tile until the tile is decoded
@@ -464,10 +485,15 @@
   applyVisibility();
   fit();
   draw();
-  const overviews = RASTERS.filter((n) => shown[n]).map((n) => data.layers[n][data.layers[n].length - 1].tiles[0])
-    .filter((t) => t !== undefined);
-  overviews.forEach(tileReady);
-  Promise.all(overviews.map((t) => t.loading)).then(() => {
+  const overviews = [];
+  for (const name of RASTERS) {
+    const layer = data.layers[name], tile = layer.levels[layer.levels.length - 1].tiles[0];
+    if (tile !== undefined) {
+      tileReady(tile, layer.colour);
+      overviews.push(tile.loading);
+    }
+  }
+  Promise.all(overviews).then(() => {
     draw();
     api.ready = true;
     api.readyMs = performance.now();
