@@ -323,7 +323,7 @@ def _cmd_sweep(args) -> int:
 
 def _cmd_view(args) -> int:
     with _signals_held():           # OpenCV's, NumPy's and numba's extensions load here
-        from gridplan.viewer import write_page
+        from gridplan.view import write_page
 
     print(write_page(args.plan_dir, args.map))
     return 0

@@ -21,7 +21,6 @@ through as they are.
 from __future__ import annotations
 
 import base64
-import dataclasses
 import html
 import json
 import logging
@@ -32,7 +31,6 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from gridplan.errors import MapError
 from gridplan.plot import DROPPED_RGB, RAW_UNSEEN_RGB, REACHABLE_ALPHA, REACHABLE_RGB, ROUTE_COLOURS, plan_layers
 
 log = logging.getLogger(__name__)
@@ -180,30 +178,3 @@ def render_html(plan, plan_json: dict) -> bytes:
              "/*DATA*/": json.dumps(data, separators=(",", ":")).replace("</", "<\\/")}
     return re.sub("|".join(re.escape(k) for k in parts), lambda m: parts[m.group(0)], template).encode("utf-8")
 
-
-def write_page(plan_dir, map_path=None) -> Path:
-    """Rewrite ``plan_dir/plan.html`` from its plan.json (a plan saved before, or edited) and
-    return its path. The raster comes from the map file: ``map_path``, or plan.json's
-    ``map.source``; a missing file or one of another size is a ``MapError`` naming it."""
-    from gridplan.maps import load_map
-    from gridplan.outputs import atomic_write, read_plan_json
-    from gridplan.result import Plan
-
-    plan_dir = Path(plan_dir)
-    data = read_plan_json(plan_dir)
-    try:
-        plan = Plan.from_dict(data)
-    except (KeyError, TypeError, ValueError) as exc:
-        raise MapError(f"{plan_dir / 'plan.json'}: not a readable plan (missing or bad {exc})") from None
-    source = Path(map_path if map_path is not None else str(data["map"]["source"]))
-    if not source.is_file():
-        raise MapError(f"{source}: the plan's map file is not there (plan.json map.source); "
-                       "give it with --map")
-    grid = load_map(source, resolution_m=data["map"]["resolution_m"],
-                    free_threshold=(plan.params.get("map") or {}).get("free_threshold"))
-    if grid.shape != (data["map"]["height_px"], data["map"]["width_px"]):
-        raise MapError(f"{source}: {grid.shape[1]}x{grid.shape[0]} px, but the plan was made on a "
-                       f"{data['map']['width_px']}x{data['map']['height_px']} px map")
-    page = render_html(dataclasses.replace(plan, grid=grid), data)
-    atomic_write(plan_dir / "plan.html", page)
-    return plan_dir / "plan.html"

@@ -350,7 +350,7 @@ def test_zones_and_floors_show_when_plan_json_has_them(browser, plan_dir, loaded
 def test_view_names_a_missing_or_wrong_map_and_writes_nothing(plan_dir, tmp_path, capsys):
     from gridplan.errors import MapError
     from gridplan.maps import default_map_path
-    from gridplan.viewer import write_page
+    from gridplan.view import write_page
 
     data = json.loads((plan_dir / "plan.json").read_text())
     data["map"]["source"] = str(tmp_path / "gone.yaml")
