@@ -8,12 +8,14 @@ nearest-neighbour order joined by straight lines (not collision-free: only the p
 measured), unseen cells the targets farther than the range from every guard.
 
     python bench/viewer.py                   # 2000 guards, 3 page loads, median
+    python bench/viewer.py --map ../shared/maps/houseexpo/1eb932a28c3b80449c06b59a35fbf549.png --resolution 0.01 --guards 60 --range 3
     python bench/viewer.py --write           # also replace the Viewer section of bench/RESULTS.md
 
 Figures: seconds to write the page (``gridplan.viewer.render_html``), its size, and per load
 the time from navigation start to ``gridplanViewer.ready`` (the overview decoded and drawn,
-every handler attached), then the first frame after a wheel zoom and the time until the
-full-resolution tiles under the zoomed view are drawn.
+every handler attached), then the first frame after a zoom, the time until the
+full-resolution tiles under the zoomed view are drawn, and the time the page takes to count
+the cells a guard sees (what hovering it shows).
 """
 from __future__ import annotations
 
@@ -44,16 +46,14 @@ def chromium():
     return webdriver.Chrome(service=Service(shutil.which("chromedriver")), options=options)
 
 
-def synthetic_plan(n_guards: int, robots: int = 8, range_m: float = 5.0):
+def synthetic_plan(grid, n_guards: int, robots: int = 8, range_m: float = 5.0):
     import cv2
 
     from gridplan.cleanup import map_cleanup
     from gridplan.params import PlanParams
     from gridplan.result import Plan, RobotRoute
     from gridplan.workspace import make_workspace
-    from scale import office  # bench/scale.py's 200 m office
 
-    grid = office(200.0)
     ws = make_workspace(grid, cleanup=map_cleanup(grid, PlanParams()))
     cells = np.argwhere(ws.cspace)
     step = max(1, int(np.sqrt(len(cells) / n_guards)))
@@ -92,6 +92,9 @@ def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--guards", type=int, default=2000)
     parser.add_argument("--loads", type=int, default=3)
+    parser.add_argument("--map", help="a map file instead of the 200 m office (synthetic guards on it too)")
+    parser.add_argument("--resolution", type=float, help="metres per pixel of a bare image")
+    parser.add_argument("--range", dest="range_m", type=float, default=5.0)
     add_write_flag(parser)
     args = parser.parse_args(argv)
     out = Capture(args.write)
@@ -99,8 +102,12 @@ def main(argv=None) -> None:
     from gridplan.outputs import plan_to_dict
     from gridplan.viewer import render_html
 
+    from gridplan.maps import load_map
+    from scale import office  # bench/scale.py's 200 m office
+
     t0 = time.perf_counter()
-    plan = synthetic_plan(args.guards)
+    grid = office(200.0) if args.map is None else load_map(args.map, resolution_m=args.resolution)
+    plan = synthetic_plan(grid, args.guards, range_m=args.range_m)
     made_s = time.perf_counter() - t0
     t0 = time.perf_counter()
     page = render_html(plan, plan_to_dict(plan))
@@ -109,7 +116,7 @@ def main(argv=None) -> None:
     (folder / "plan.html").write_bytes(page)
 
     driver = chromium()
-    ready, zoom_frame, full_res = [], [], []
+    ready, zoom_frame, full_res, counted, stages = [], [], [], [], []
     try:
         for _ in range(args.loads):
             driver.get("about:blank")
@@ -120,6 +127,7 @@ def main(argv=None) -> None:
                     raise SystemExit("the page did not become ready in 60 s")
                 time.sleep(0.02)
             ready.append(driver.execute_script("return gridplanViewer.readyMs") / 1000)
+            stages.append(driver.execute_script("return [gridplanViewer.parsedMs, gridplanViewer.builtMs]"))
             zoom_frame.append(driver.execute_script(
                 "const t = performance.now(); gridplanViewer.zoomAt(400, 300, 8);"
                 "return new Promise(r => requestAnimationFrame(() => r((performance.now() - t) / 1000)))"))
@@ -127,16 +135,25 @@ def main(argv=None) -> None:
                 "const t = performance.now(); return new Promise(r => { const f = () => {"
                 " gridplanViewer.draw(); if (gridplanViewer.levelShown === 1) r((performance.now() - t) / 1000);"
                 " else setTimeout(f, 10); }; f(); })"))
+            counted.append(driver.execute_script(
+                "const t = performance.now();"
+                "return gridplanViewer.sight(arguments[0]).then(() => (performance.now() - t) / 1000)",
+                len(plan.guards_xy) // 2))
         errors = [e for e in driver.get_log("browser") if e["level"] == "SEVERE"]
     finally:
         driver.quit()
     size_mb = len(page) / 1e6
     load = statistics.median(ready)
-    print(f"| plan | guards | cells | page MB | write s | ready s (median of {args.loads}) | zoom frame s | full resolution s |")
-    print("|---|---|---|---|---|---|---|---|")
-    print(f"| synthetic on the 200 m office | {len(plan.guards_xy)} | {plan.grid.shape[1]}x{plan.grid.shape[0]} "
+    name = "the 200 m office" if args.map is None else Path(args.map).name
+    print(f"| synthetic plan on | guards | cells | range m | page MB | write s | ready s (median of {args.loads}) "
+          "| zoom frame s | full resolution s | a guard's cells counted s |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    print(f"| {name} | {len(plan.guards_xy)} | {plan.grid.shape[1]}x{plan.grid.shape[0]} | {args.range_m:g} "
           f"| {size_mb:.1f} | {write_s:.1f} | {load:.2f} | {statistics.median(zoom_frame):.3f} "
-          f"| {statistics.median(full_res):.2f} |")
+          f"| {statistics.median(full_res):.2f} | {statistics.median(counted):.2f} |")
+    parsed, built = (statistics.median(v[k] for v in stages) / 1000 for k in (0, 1))
+    print(f"of the ready time: {parsed:.2f} s until the data was parsed (navigation, HTML, JSON), "
+          f"{built:.2f} s until the page was built and drawn once, the rest decoding the overview")
     print(f"targets: ready <= 3 s {'met' if load <= 3 else 'NOT met'} ({load:.2f} s); "
           f"<= 15 MB {'met' if size_mb <= 15 else 'NOT met'} ({size_mb:.1f} MB); the synthetic plan took "
           f"{made_s:.1f} s to make; console errors: {len(errors)}")

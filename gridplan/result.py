@@ -130,7 +130,7 @@ class Plan:
         return self.certificate["fraction"]
 
     def save(self, out_dir) -> list[Path]:
-        """Write plan.json, routes.csv, routes.geojson, waypoints, runs.csv, plan.png/svg."""
+        """Write plan.json, routes.csv, routes.geojson, waypoints, runs.csv, plan.png/svg, plan.html."""
         return write_plan(self, Path(out_dir))
 
     @classmethod

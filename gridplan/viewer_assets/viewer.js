@@ -20,7 +20,7 @@
   let floor = 0;
   let frame = 0;
   let markScale = 0;
-  const api = { ready: false, data: data, draws: 0 };
+  const api = { ready: false, data: data, draws: 0, parsedMs: performance.now() };
   window.gridplanViewer = api;
 
   // ---- raster pyramid ----
@@ -138,67 +138,83 @@
     });
   }
   // kernels/exact.py's segment_free: every cell whose interior the centre-to-centre segment
-  // crosses (integer crossing parameters) does not block sight; off the window blocks
+  // crosses (integer crossing parameters) does not block sight. Both ends lie in the window,
+  // so every crossed cell does: k walks the window's flat index.
   function segmentFree(win, gr, gc, r1, c1) {
-    const at = (r, c) => {
-      const y = r - win.r0, x = c - win.c0;
-      return y >= 0 && y < win.h && x >= 0 && x < win.w && win.cells[y * win.w + x] > 0;
-    };
-    if (!at(gr, gc)) return false;
+    const cells = win.cells;
+    let k = (gr - win.r0) * win.w + (gc - win.c0);
+    if (cells[k] === 0) return false;
     const adr = Math.abs(r1 - gr), adc = Math.abs(c1 - gc);
-    const sr = r1 > gr ? 1 : -1, sc = c1 > gc ? 1 : -1;
-    const stepC = Math.max(adr, 1), stepR = Math.max(adc, 1);
-    let r = gr, c = gc, i = 1, j = 1;
+    const sk = r1 > gr ? win.w : -win.w, sc = c1 > gc ? 1 : -1;
+    const stepC = 2 * Math.max(adr, 1), stepR = 2 * Math.max(adc, 1);
+    let tc = adc > 0 ? stepC / 2 : -1, tr = adr > 0 ? stepR / 2 : -1;  // (2i - 1) max(adr, 1), ...
+    let i = 1, j = 1;
     while (i <= adc || j <= adr) {
-      const tc = i <= adc ? (2 * i - 1) * stepC : -1;
-      const tr = j <= adr ? (2 * j - 1) * stepR : -1;
-      if (tr < 0 || (tc >= 0 && tc < tr)) { c += sc; i += 1; }
-      else if (tc < 0 || tr < tc) { r += sr; j += 1; }
-      else { r += sr; c += sc; i += 1; j += 1; }
-      if (!at(r, c)) return false;
+      if (tr < 0 || (tc >= 0 && tc < tr)) { k += sc; i += 1; tc = i <= adc ? tc + stepC : -1; }
+      else if (tc < 0 || tr < tc) { k += sk; j += 1; tr = j <= adr ? tr + stepR : -1; }
+      else {
+        k += sk + sc;
+        i += 1;
+        j += 1;
+        tc = i <= adc ? tc + stepC : -1;
+        tr = j <= adr ? tr + stepR : -1;
+      }
+      if (cells[k] === 0) return false;
     }
     return true;
   }
   const sightCache = new Map(), sightDone = new Map();
-  // {sees, only, cells: [[r, c, only?], ...]}: the targets guard i sees exactly, and which of
-  // them no other guard sees (the guards within twice the range checked)
-  function sight(i) {
+  const pause = () => new Promise((resolve) => setTimeout(resolve, 0));
+  // {sees, only, cells: [r, c, alone, ...]}: the targets guard i sees exactly, and which of
+  // them no other guard sees (the guards within twice the range checked). Counted in slices
+  // of ~15 ms so that the page stays responsive; stopped (null) once stop() says so.
+  function sight(i, stop) {
     if (sightCache.has(i)) return sightCache.get(i);
     const g = data.guards[i], gr = g[4], gc = g[5];
-    const near = [];
-    data.guards.forEach((o, k) => {
-      const dr = o[4] - gr, dc = o[5] - gc;
-      if (k !== i && dr * dr + dc * dc <= 4 * RPX * RPX) near.push(o);
-    });
-    const result = sightWindow(Math.max(gr - 2 * R, 0), Math.max(gc - 2 * R, 0),
-      Math.min(gr + 2 * R, H - 1), Math.min(gc + 2 * R, W - 1)).then((win) => {
+    const near = data.guards.filter((o, k) => k !== i && (o[4] - gr) ** 2 + (o[5] - gc) ** 2 <= 4 * RPX * RPX);
+    const count = async (win) => {
       const cells = [];
-      let only = 0;
+      let only = 0, t = performance.now();
       for (let dr = -R; dr <= R; dr++) {
+        if (performance.now() - t > 15) {
+          await pause();
+          if (stop && stop()) {
+            sightCache.delete(i);
+            return null;
+          }
+          t = performance.now();
+        }
+        const r = gr + dr;
+        if (r < 0 || r >= H) continue;
         for (let dc = -R; dc <= R; dc++) {
-          const r = gr + dr, c = gc + dc;
-          if (dr * dr + dc * dc > RPX * RPX || r < 0 || r >= H || c < 0 || c >= W) continue;
+          const c = gc + dc;
+          if (dr * dr + dc * dc > RPX * RPX || c < 0 || c >= W) continue;
           if (win.cells[(r - win.r0) * win.w + (c - win.c0)] !== 2 || !segmentFree(win, gr, gc, r, c)) continue;
-          const alone = !near.some((o) => {
-            const er = r - o[4], ec = c - o[5];
-            return er * er + ec * ec <= RPX * RPX && segmentFree(win, o[4], o[5], r, c);
-          });
+          let alone = 1;
+          for (const o of near) {
+            if ((r - o[4]) ** 2 + (c - o[5]) ** 2 <= RPX * RPX && segmentFree(win, o[4], o[5], r, c)) {
+              alone = 0;
+              break;
+            }
+          }
           only += alone;
-          cells.push(r, c, alone ? 1 : 0);
+          cells.push(r, c, alone);
         }
       }
       const s = { sees: cells.length / 3, only: only, cells: cells, r: gr, c: gc };
       sightDone.set(i, s);
       return s;
-    });
+    };
+    const result = sightWindow(Math.max(gr - 2 * R, 0), Math.max(gc - 2 * R, 0),
+      Math.min(gr + 2 * R, H - 1), Math.min(gc + 2 * R, W - 1)).then(count);
     sightCache.set(i, result);
     return result;
   }
   // the cells a guard sees painted over the map: seen by others too blue, by it alone purple
   let highlight = null;
   function showSight(i) {
-    sight(i).then((s) => {
-      if (hovered !== i) return;
+    sight(i, () => hovered !== i).then((s) => {
+      if (s === null || hovered !== i) return;
       const size = 2 * R + 1, img = new ImageData(size, size);
       for (let k = 0; k < s.cells.length; k += 3) {
         const p = 4 * ((s.cells[k] - s.r + R) * size + (s.cells[k + 1] - s.c + R));
@@ -403,9 +419,9 @@
       if (hovered !== i) {
         hovered = i;
         showSight(i);
-        sight(i).then((s) => {
+        sight(i, () => hovered !== i).then((s) => {
           const line = document.getElementById("tip-sight");
-          if (hovered === i && line) line.textContent = counts(s);
+          if (s !== null && hovered === i && line) line.textContent = counts(s);
         });
       }
       const done = sightDone.get(i);
@@ -485,6 +501,7 @@
   applyVisibility();
   fit();
   draw();
+  api.builtMs = performance.now();
   const overviews = [];
   for (const name of RASTERS) {
     const layer = data.layers[name], tile = layer.levels[layer.levels.length - 1].tiles[0];
