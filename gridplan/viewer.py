@@ -12,8 +12,8 @@ dock, path}]``, ``range_m``, ``range_px``, ``sight`` (the certificate's masks as
 ``sight_tiles``: the page counts the target cells a hovered guard sees, exactly, and those
 no other guard sees, and shows them), ``summary`` lines, and plan.json's optional ``zones`` (each
 ``{kind, polygon: [[x, y], ...]}`` or ``{kind, rect: [x0, y0, x1, y1]}``) and ``floors``
-(``[{name}]``; a guard, robot or zone with a ``floor`` key shows on that floor only), passed
-through as they are.
+(``[{name}]``; a guard, robot or zone with a ``floor`` key, a floor's name or index, shows on
+that floor only; the raster is the plan's one map), passed through as they are.
 
 >>> _levels((800, 1280))
 [1, 2]
@@ -161,6 +161,8 @@ def page_data(plan, plan_json: dict) -> dict:
                     f"{cert.get('raw_fraction', cert['fraction']):.2%}",
                     f"longest route {plan.longest_m:.1f} m, total {plan.total_m:.1f} m"
                     + ("" if plan.longest_s is None else f", longest mission {plan.longest_s / 60:.1f} min")],
+        "guard_floors": ([g.get("floor") for g in plan_json["guards"]]
+                         if any("floor" in g for g in plan_json["guards"]) else None),
         "zones": plan_json.get("zones"),
         "floors": plan_json.get("floors"),
     }
@@ -175,6 +177,6 @@ def render_html(plan, plan_json: dict) -> bytes:
     template, style, script = (_asset(name) for name in ASSETS)
     data = page_data(plan, plan_json)
     parts = {"/*STYLE*/": style, "/*SCRIPT*/": script, "__TITLE__": html.escape(data["title"]),
-             "/*DATA*/": json.dumps(data, separators=(",", ":")).replace("</", "<\\/")}
+             "/*DATA*/": json.dumps(data, separators=(",", ":")).replace("<", "\\u003c")}  # no tag in the blob
     return re.sub("|".join(re.escape(k) for k in parts), lambda m: parts[m.group(0)], template).encode("utf-8")
 

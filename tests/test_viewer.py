@@ -332,16 +332,25 @@ def test_zones_and_floors_show_when_plan_json_has_them(browser, plan_dir, loaded
     data["zones"] = [{"kind": "keepout", "polygon": [[2, 2], [6, 2], [6, 5]], "floor": "ground"},
                      {"kind": "ignore", "rect": [10, 10, 14, 12], "name": "<b>store</b>", "floor": "first"}]
     data["floors"] = [{"name": "ground"}, {"name": "first"}]
+    data["guards"][0]["floor"] = 1
     page = tmp_path / "plan.html"
     page.write_bytes(render_html(loaded, data))
     _open(browser, page)
     zones = browser.find_elements(By.CSS_SELECTOR, "#zones polygon.zone")
     assert [z.get_attribute("class").split()[:2] for z in zones] == [["zone", "keepout"], ["zone", "ignore"]]
-    assert zones[0].is_displayed() and not zones[1].is_displayed()
+    guard = browser.find_elements(By.CSS_SELECTOR, "#guards circle")[0]
+    assert zones[0].is_displayed() and not zones[1].is_displayed() and not guard.is_displayed()
     select = Select(browser.find_element(By.ID, "floor"))
     assert [o.text for o in select.options] == ["ground", "first"]
     select.select_by_index(1)
-    assert not zones[0].is_displayed() and zones[1].is_displayed()
+    assert not zones[0].is_displayed() and zones[1].is_displayed() and guard.is_displayed()
+    # with the guards and routes off the zone is on top: its tip shows its name as text
+    for box in browser.find_elements(By.CSS_SELECTOR, 'input[data-robot], input[data-layer="guards"]'):
+        box.click()
+    _move_to(browser, *browser.execute_script(
+        "const v = document.getElementById('view').getBoundingClientRect(), p = gridplanViewer.worldToScreen(12, 11);"
+        "return [Math.round(v.x + p[0]), Math.round(v.y + p[1])]"))
+    assert browser.find_element(By.ID, "tip").text == "zone ignore · <b>store</b>"
     browser.find_element(By.CSS_SELECTOR, 'input[data-layer="zones"]').click()
     assert not zones[1].is_displayed()
     assert not [e for e in _console(browser) if e["level"] == "SEVERE"]
