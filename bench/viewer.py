@@ -13,7 +13,8 @@ measured), unseen cells the targets farther than the range from every guard.
 
 Figures: seconds to write the page (``gridplan.viewer.render_html``), its size, and per load
 the time from navigation start to ``gridplanViewer.ready`` (the overview decoded and drawn,
-every handler attached), then the first frame after a zoom, the time until the
+every handler attached), then frames per second while panning (60 frames of a 10 px drag, every
+guard and route on screen), the first frame after a zoom, the time until the
 full-resolution tiles under the zoomed view are drawn, and the time the page takes to count
 the cells a guard sees (what hovering it shows).
 """
@@ -116,7 +117,7 @@ def main(argv=None) -> None:
     (folder / "plan.html").write_bytes(page)
 
     driver = chromium()
-    ready, zoom_frame, full_res, counted, stages = [], [], [], [], []
+    ready, zoom_frame, full_res, counted, stages, pan_fps = [], [], [], [], [], []
     try:
         for _ in range(args.loads):
             driver.get("about:blank")
@@ -128,6 +129,11 @@ def main(argv=None) -> None:
                 time.sleep(0.02)
             ready.append(driver.execute_script("return gridplanViewer.readyMs") / 1000)
             stages.append(driver.execute_script("return [gridplanViewer.parsedMs, gridplanViewer.builtMs]"))
+            pan_fps.append(driver.execute_script(  # 60 frames, each a drag by 10 px (at the fit's zoom)
+                "let n = 0; const t = performance.now();"
+                "return new Promise(r => { const f = () => { gridplanViewer.panBy(-10, 0);"
+                " if (++n < 60) requestAnimationFrame(f);"
+                " else requestAnimationFrame(() => r(60000 / (performance.now() - t))); }; requestAnimationFrame(f); })"))
             zoom_frame.append(driver.execute_script(
                 "const t = performance.now(); gridplanViewer.zoomAt(400, 300, 8);"
                 "return new Promise(r => requestAnimationFrame(() => r((performance.now() - t) / 1000)))"))
@@ -146,10 +152,10 @@ def main(argv=None) -> None:
     load = statistics.median(ready)
     name = "the 200 m office" if args.map is None else Path(args.map).name
     print(f"| synthetic plan on | guards | cells | range m | page MB | write s | ready s (median of {args.loads}) "
-          "| zoom frame s | full resolution s | a guard's cells counted s |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+          "| pan frames/s | zoom frame s | full resolution s | a guard's cells counted s |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     print(f"| {name} | {len(plan.guards_xy)} | {plan.grid.shape[1]}x{plan.grid.shape[0]} | {args.range_m:g} "
-          f"| {size_mb:.1f} | {write_s:.1f} | {load:.2f} | {statistics.median(zoom_frame):.3f} "
+          f"| {size_mb:.1f} | {write_s:.1f} | {load:.2f} | {statistics.median(pan_fps):.0f} | {statistics.median(zoom_frame):.3f} "
           f"| {statistics.median(full_res):.2f} | {statistics.median(counted):.2f} |")
     parsed, built = (statistics.median(v[k] for v in stages) / 1000 for k in (0, 1))
     print(f"of the ready time: {parsed:.2f} s until the data was parsed (navigation, HTML, JSON), "

@@ -210,17 +210,20 @@ def test_wheel_and_drag_change_the_view_box_and_fit_restores_it(page):
     from selenium.webdriver.common.action_chains import ActionChains
     from selenium.webdriver.common.actions.wheel_input import ScrollOrigin
     from selenium.webdriver.common.by import By
+    from selenium.webdriver.support.ui import WebDriverWait
 
     view = page.find_element(By.ID, "view")
     fitted = _view_box(page)
     bar = page.find_element(By.ID, "scalebar-label").text
     ActionChains(page).scroll_from_origin(ScrollOrigin.from_element(view), 0, -400).perform()
-    page.execute_script("gridplanViewer.draw()")
+    # the layers move at once (a transform); the full draw with the new view box follows
+    WebDriverWait(page, 5).until(lambda d: _view_box(d) != fitted)
     zoomed = _view_box(page)
     assert zoomed[2] < 0.7 * fitted[2] and zoomed[3] < 0.7 * fitted[3]   # a smaller window of the world
     assert page.find_element(By.ID, "scalebar-label").text != bar
     ActionChains(page).move_to_element(view).click_and_hold().move_by_offset(120, 60).release().perform()
-    page.execute_script("gridplanViewer.draw()")
+    WebDriverWait(page, 5).until(lambda d: _view_box(d) != zoomed)
+    WebDriverWait(page, 5).until(lambda d: d.execute_script("return document.getElementById('stack').style.transform") == "")
     panned = _view_box(page)
     scale = view.size["width"] / zoomed[2]
     assert panned[0] == pytest.approx(zoomed[0] - 120 / scale, abs=2 / scale)

@@ -6,7 +6,7 @@
   const data = JSON.parse(document.getElementById("plan-data").textContent);
   const SVGNS = "http://www.w3.org/2000/svg";
   const $ = (id) => document.getElementById(id);
-  const viewEl = $("view"), canvas = $("raster"), svg = $("vector"), tip = $("tip");
+  const viewEl = $("view"), stackEl = $("stack"), canvas = $("raster"), svg = $("vector"), tip = $("tip");
   const ctx = canvas.getContext("2d");
   const [X0, X1, Y0, Y1] = data.map.extent;
   const RES = data.map.resolution_m;
@@ -348,7 +348,7 @@
     state.scale = s;
     state.u = u - px / s;
     state.v = v - py / s;
-    request();
+    requestMove();
   }
   const NICE = [1, 2, 5];
   function scaleBar() {
@@ -360,8 +360,17 @@
     $("scalebar-label").textContent = (length >= 1 ? length : Number(length.toPrecision(1))) + " m";
   }
 
+  // A full draw redraws the raster and sets the SVG's view box; between full draws a pan or
+  // zoom only moves and scales the drawn layers (a compositor transform: 2000 SVG marks cost
+  // ~90 ms a frame to paint in software), with a full draw at least every FULL_EVERY_MS and
+  // SETTLE_MS after the last move.
+  const FULL_EVERY_MS = 500, SETTLE_MS = 150;
+  let rendered = null, lastDraw = 0, trailing = 0, needFull = false;
   function draw() {
     frame = 0;
+    needFull = false;
+    clearTimeout(trailing);
+    stackEl.style.transform = "";
     const [w, h] = size();
     const dpr = window.devicePixelRatio || 1;
     if (canvas.width !== Math.round(w * dpr) || canvas.height !== Math.round(h * dpr)) {
@@ -374,6 +383,7 @@
     svg.setAttribute("preserveAspectRatio", "none");
     if (s !== markScale) {  // marks of a constant size on screen (an attribute: CSS rounds lengths)
       markScale = s;
+      $("guards").setAttribute("stroke-width", String(0.6 / s));
       const r = String(GUARD_PX / s);
       guardEls.forEach((e) => e.setAttribute("r", r));
     }
@@ -381,8 +391,28 @@
       `translate(${e.dataset.x} ${-e.dataset.y}) scale(${1 / s})`));
     scaleBar();
     api.draws += 1;
+    rendered = { u: state.u, v: state.v, scale: state.scale };
+    lastDraw = performance.now();
   }
-  function request() { if (!frame) frame = requestAnimationFrame(draw); }
+  function move() {
+    const k = state.scale / rendered.scale;
+    const tx = (rendered.u - state.u) * state.scale, ty = (rendered.v - state.v) * state.scale;
+    stackEl.style.transform = `translate(${tx}px, ${ty}px) scale(${k})`;
+    scaleBar();
+    clearTimeout(trailing);
+    trailing = setTimeout(draw, SETTLE_MS);
+  }
+  function tick() {
+    frame = 0;
+    if (needFull || rendered === null || performance.now() - lastDraw > FULL_EVERY_MS) draw(); else move();
+  }
+  function request() {  // a full draw on the next frame
+    needFull = true;
+    if (!frame) frame = requestAnimationFrame(tick);
+  }
+  function requestMove() {  // the view changed: moved layers on the next frame
+    if (!frame) frame = requestAnimationFrame(tick);
+  }
 
   // ---- pointer: pan, zoom, hover, tap ----
   function local(e) {
@@ -456,7 +486,7 @@
         state.u = drag.u - dx / state.scale;
         state.v = drag.v - dy / state.scale;
         hideTip();
-        request();
+        requestMove();
         return;
       }
     }
@@ -492,6 +522,11 @@
   // ---- for tests and scripts ----
   api.fit = fit;
   api.zoomAt = zoomAt;
+  api.panBy = (dx, dy) => {  // as a drag by (dx, dy) CSS pixels
+    state.u -= dx / state.scale;
+    state.v -= dy / state.scale;
+    requestMove();
+  };
   api.setView = (u, v, scale) => { state.u = u; state.v = v; state.scale = scale; draw(); };
   api.view = () => ({ left_x: state.u, top_y: -state.v, scale_px_per_m: state.scale });
   api.worldToScreen = (x, y) => [(x - state.u) * state.scale, (-y - state.v) * state.scale];
