@@ -3,17 +3,17 @@
 as SVG, the script and style inlined from ``gridplan/viewer_assets``. No network access.
 
 The page's data is one JSON blob (``<script id="plan-data" type="application/json">``):
-``map{width_px, height_px, resolution_m, origin, extent[x0, x1, y0, y1]}``, ``layers``
-(per raster layer its ``colour`` and the levels of ``_levels``: ``{factor, tiles[{x, y, w, h,
-png}]}``, in level pixels, grey PNGs: the map's grey, or the alpha of the layer's colour, an
-empty overlay tile left out), ``guards[[x, y, robot, stop, row, col], ...]`` (robot and
-stop 1-based, 0 when no robot visits it), ``robots[{robot, colour, length_m, time_s, stops,
-dock, path}]``, ``range_m``, ``range_px``, ``sight`` (the certificate's masks as tiles,
-``sight_tiles``: the page counts the target cells a hovered guard sees, exactly, and those
-no other guard sees, and shows them), ``summary`` lines, and plan.json's optional ``zones`` (each
-``{kind, polygon: [[x, y], ...]}`` or ``{kind, rect: [x0, y0, x1, y1]}``) and ``floors``
-(``[{name}]``; a guard, robot or zone with a ``floor`` key, a floor's name or index, shows on
-that floor only; the raster is the plan's one map), passed through as they are.
+``map{width_px, height_px, resolution_m, origin, extent[x0, x1, y0, y1]}``, ``layers`` (per
+raster layer, in drawing order, its ``label``, ``colour`` and the levels of ``_levels``:
+``{factor, tiles[{x, y, w, h, png}]}``, in level pixels, grey PNGs: the map's grey, or the
+alpha of the layer's colour, an empty overlay tile left out; zones are layers too),
+``guards[[x, y, robot, stop, row, col], ...]`` (robot and stop 1-based, 0 when no robot visits
+it), ``robots[{robot, colour, length_m, time_s, stops, dock, path}]``, ``range_m``,
+``range_px``, ``sight`` (the certificate's masks as tiles, ``sight_tiles``: the page counts the
+target cells a hovered guard sees, exactly, and those no other guard sees, and shows them),
+``summary`` lines, and plan.json's optional ``floors`` (``[{name}]``; a guard or robot whose
+plan.json entry has a ``floor`` key, a floor's name or index, shows on that floor only; the
+raster is the plan's one map).
 
 >>> _levels((800, 1280))
 [1, 2]
@@ -38,6 +38,9 @@ log = logging.getLogger(__name__)
 TILE_PX = 1024        # tiles of a level are at most this many pixels a side
 OVERVIEW_PX = 1024    # the coarsest level fits in this many pixels a side
 ASSETS = ("viewer.html", "viewer.css", "viewer.js")
+IGNORE_RGB = (0.78, 0.78, 0.78)   # zones, as gridplan.plot draws them: ignored cells grey,
+KEEPOUT_RGB = (0.6, 0.0, 0.0)     # keepout dark red, see-through (its cells stay targets)
+KEEPOUT_ALPHA = 0.45
 
 
 def _levels(shape) -> list[int]:
@@ -89,23 +92,38 @@ def _grey_map(grid) -> np.ndarray:
 
 
 def raster_layers(grid, ws, unseen) -> dict:
-    """The page's raster layers, each a pyramid of grey tiles (``_levels``): the map itself, and
-    the alpha of a colour over it (the page paints it) for the targets (a tint, averaged over a
-    block), the cells not targets and the unseen ones (shown where any cell of a block is)."""
-    alpha = np.uint8(round(255 * REACHABLE_ALPHA))
-    images = {"map": (_grey_map(grid), None, False),
-              "targets": (np.asarray(ws.targets, dtype=np.uint8) * alpha, REACHABLE_RGB, False),
-              "dropped": (np.asarray(ws.reachable & ~ws.targets, dtype=np.uint8) * np.uint8(255), DROPPED_RGB, True),
-              "unseen": (np.asarray(unseen, dtype=np.uint8) * np.uint8(255), RAW_UNSEEN_RGB, True)}
-    layers = {}
-    for name, (image, rgb, keep_any) in images.items():
+    """The page's raster layers in drawing order, each a label, a colour and a pyramid of grey
+    tiles (``_levels``): the map itself, and the alpha of a colour over it (the page paints it)
+    for the targets (a tint, averaged over a block), the cells not targets, the unseen ones and,
+    when the workspace has zones (``ws.zones.keepout`` / ``.ignore`` masks), the zones (each
+    shown where any cell of a block is)."""
+    dropped = ws.reachable & ~ws.targets
+    layers = [("map", "map", _grey_map(grid), None, False),
+              ("targets", f"targets ({int(ws.targets.sum())} cells)", _alpha(ws.targets, REACHABLE_ALPHA),
+               REACHABLE_RGB, False),
+              ("dropped", f"not targets, clean-up ({int(dropped.sum())} cells)", _alpha(dropped), DROPPED_RGB, True),
+              ("unseen", f"unseen on the raw map ({int(unseen.sum())} cells)", _alpha(unseen), RAW_UNSEEN_RGB, True)]
+    zones = getattr(ws, "zones", None)
+    if zones is not None:
+        ignore, keepout = zones.ignore & grid.free, zones.keepout
+        layers += [("ignore", f"ignore zones ({int(ignore.sum())} cells)", _alpha(ignore), IGNORE_RGB, True),
+                   ("keepout", f"keepout zones ({int(keepout.sum())} cells)", _alpha(keepout, KEEPOUT_ALPHA),
+                    KEEPOUT_RGB, True)]
+    out = {}
+    for name, label, image, rgb, keep_any in layers:
         levels, empty = [], rgb is not None and not image.any()
         for f in _levels(grid.shape):
             if f > 1:
                 image = _halve(image, keep_any=keep_any)
             levels.append({"factor": f, "tiles": [] if empty else _tiles(image, skip_empty=rgb is not None)})
-        layers[name] = {"colour": None if rgb is None else [round(255 * v) for v in rgb], "levels": levels}
-    return layers
+        out[name] = {"label": label, "colour": None if rgb is None else [round(255 * v) for v in rgb],
+                     "levels": levels}
+    return out
+
+
+def _alpha(mask, alpha: float = 1.0) -> np.ndarray:
+    """A mask as the grey alpha of its layer's colour: ``alpha`` on its cells, 0 elsewhere."""
+    return np.asarray(mask, dtype=np.uint8) * np.uint8(round(255 * alpha))
 
 
 def sight_tiles(ws) -> list[dict]:
@@ -153,8 +171,6 @@ def page_data(plan, plan_json: dict) -> dict:
         "range_px": float(plan.certificate.get("range_px", plan.params["range_m"] / res)),
         "layers": raster_layers(grid, ws, unseen),
         "sight": sight_tiles(ws),
-        "counts": {"targets": int(ws.targets.sum()), "dropped": int((ws.reachable & ~ws.targets).sum()),
-                   "unseen": int(unseen.sum())},
         "guards": guards,
         "robots": robots,
         "summary": [f"coverage {cert['fraction']:.2%} of the targets (certified), raw map "
@@ -163,7 +179,6 @@ def page_data(plan, plan_json: dict) -> dict:
                     + ("" if plan.longest_s is None else f", longest mission {plan.longest_s / 60:.1f} min")],
         "guard_floors": ([g.get("floor") for g in plan_json["guards"]]
                          if any("floor" in g for g in plan_json["guards"]) else None),
-        "zones": plan_json.get("zones"),
         "floors": plan_json.get("floors"),
     }
 

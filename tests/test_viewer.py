@@ -323,39 +323,45 @@ def test_screenshot_guards_at_plan_png_pixels(browser, plan_dir, loaded):
     assert hits_page >= 0.9 * len(data["guards"]) and hits_png >= 0.9 * len(data["guards"])
 
 
-def test_zones_and_floors_show_when_plan_json_has_them(browser, plan_dir, loaded, tmp_path):
-    """Optional plan.json keys: ``zones`` drawn (a layer toggle), ``floors`` a selector that
-    shows each floor's items only."""
+def test_zones_and_floors_show_when_the_plan_has_them(browser, plan_dir, loaded, tmp_path):
+    """A workspace with zones (``ws.zones.keepout`` / ``.ignore`` masks, ``gridplan.zones``)
+    gives two more raster layers with their toggles; plan.json's ``floors`` a selector that
+    shows each floor's guards and routes only."""
+    import dataclasses
+    import types
+
     from selenium.webdriver.common.by import By
     from selenium.webdriver.support.ui import Select
 
     from gridplan.viewer import render_html
 
+    shape = loaded.grid.shape
+    keepout, ignore = np.zeros(shape, bool), np.zeros(shape, bool)
+    keepout[100:200, 100:300] = True
+    ignore[400:450, 600:700] = True
+    ws = types.SimpleNamespace(**vars(loaded.workspace), zones=types.SimpleNamespace(keepout=keepout, ignore=ignore))
     data = json.loads((plan_dir / "plan.json").read_text())
-    data["zones"] = [{"kind": "keepout", "polygon": [[2, 2], [6, 2], [6, 5]], "floor": "ground"},
-                     {"kind": "ignore", "rect": [10, 10, 14, 12], "name": "<b>store</b>", "floor": "first"}]
     data["floors"] = [{"name": "ground"}, {"name": "first"}]
     data["guards"][0]["floor"] = 1
+    data["robots"][2]["floor"] = "first"
     page = tmp_path / "plan.html"
-    page.write_bytes(render_html(loaded, data))
+    page.write_bytes(render_html(dataclasses.replace(loaded, workspace=ws), data))
     _open(browser, page)
-    zones = browser.find_elements(By.CSS_SELECTOR, "#zones polygon.zone")
-    assert [z.get_attribute("class").split()[:2] for z in zones] == [["zone", "keepout"], ["zone", "ignore"]]
+    layers = browser.execute_script("return Object.entries(gridplanViewer.data.layers).map(([k, v]) => [k, v.label])")
+    assert layers[-2:] == [["ignore", f"ignore zones ({int((ignore & loaded.grid.free).sum())} cells)"],
+                           ["keepout", f"keepout zones ({keepout.sum()} cells)"]]
+    box = browser.find_element(By.CSS_SELECTOR, 'input[data-layer="keepout"]')
+    assert box.find_element(By.XPATH, "..").text.startswith("keepout zones")
+    box.click()
+    assert browser.execute_script("gridplanViewer.draw(); return gridplanViewer.draws") > 0
     guard = browser.find_elements(By.CSS_SELECTOR, "#guards circle")[0]
-    assert zones[0].is_displayed() and not zones[1].is_displayed() and not guard.is_displayed()
+    route = browser.find_element(By.CSS_SELECTOR, '#routes path[data-robot="3"]')
+    assert not guard.is_displayed() and not route.is_displayed()
     select = Select(browser.find_element(By.ID, "floor"))
     assert [o.text for o in select.options] == ["ground", "first"]
     select.select_by_index(1)
-    assert not zones[0].is_displayed() and zones[1].is_displayed() and guard.is_displayed()
-    # with the guards and routes off the zone is on top: its tip shows its name as text
-    for box in browser.find_elements(By.CSS_SELECTOR, 'input[data-robot], input[data-layer="guards"]'):
-        box.click()
-    _move_to(browser, *browser.execute_script(
-        "const v = document.getElementById('view').getBoundingClientRect(), p = gridplanViewer.worldToScreen(12, 11);"
-        "return [Math.round(v.x + p[0]), Math.round(v.y + p[1])]"))
-    assert browser.find_element(By.ID, "tip").text == "zone ignore · <b>store</b>"
-    browser.find_element(By.CSS_SELECTOR, 'input[data-layer="zones"]').click()
-    assert not zones[1].is_displayed()
+    assert guard.is_displayed() and route.is_displayed()
+    assert browser.find_element(By.CSS_SELECTOR, '#routes path[data-robot="1"]').is_displayed()  # no floor: on every one
     assert not [e for e in _console(browser) if e["level"] == "SEVERE"]
 
 

@@ -10,11 +10,12 @@
   const ctx = canvas.getContext("2d");
   const [X0, X1, Y0, Y1] = data.map.extent;
   const RES = data.map.resolution_m;
-  const RASTERS = ["map", "targets", "dropped", "unseen"];
+  const RASTERS = Object.keys(data.layers);  // in drawing order (gridplan.viewer.raster_layers)
   const MAX_PX_PER_CELL = 64;
   const GUARD_PX = 4;  // radius of a guard's mark in CSS pixels (plan.png's markersize 4 at 150 dpi)
   const state = { u: X0, v: -Y1, scale: 1 };
-  const shown = { map: true, targets: true, dropped: true, unseen: true, zones: true, guards: true };
+  const shown = { guards: true };
+  for (const name of RASTERS) shown[name] = true;
   const robotShown = data.robots.map(() => true);
   const floors = Array.isArray(data.floors) && data.floors.length ? data.floors : null;
   let floor = 0;
@@ -238,7 +239,6 @@
   }
   const onFloor = (item) => !floors || item == null || item === floors[floor].name || item === floor;
   const fmt = (v, d) => Number(v).toFixed(d);
-  const esc = (v) => String(v).replace(/[&<>"']/g, (ch) => "&#" + ch.charCodeAt(0) + ";");
   const robotText = (r) => `robot ${r.robot}: ${fmt(r.length_m, 1)} m, ${r.stops} stops` +
     (r.time_s == null ? "" : `, ${fmt(r.time_s / 60, 1)} min`);
 
@@ -258,14 +258,6 @@
     if (!docks.some((d) => d[0] === r.dock[0] && d[1] === r.dock[1])) docks.push(r.dock);
   });
   const dockEls = docks.map((d) => el("polygon", { class: "dock", points: STAR, "data-x": d[0], "data-y": d[1] }, $("docks")));
-  const zones = Array.isArray(data.zones) ? data.zones : [];
-  const zoneEls = zones.map((z, i) => {
-    const pts = z.polygon || z.points || (z.rect && [[z.rect[0], z.rect[1]], [z.rect[2], z.rect[1]],
-      [z.rect[2], z.rect[3]], [z.rect[0], z.rect[3]]]) || [];
-    return el("polygon", { class: "zone " + String(z.kind || ""), "data-zone": i,
-      points: pts.map((p) => p[0] + "," + (-p[1])).join(" ") }, $("zones"));
-  });
-
   function applyVisibility() {
     routeEls.forEach((e, k) => e.classList.toggle("hidden", !robotShown[k] || !onFloor(data.robots[k].floor)));
     const gf = data.guard_floors;
@@ -274,7 +266,6 @@
       const visible = shown.guards && (g[2] === 0 || robotShown[g[2] - 1]) && onFloor(gf ? gf[i] : null);
       e.classList.toggle("hidden", !visible);
     });
-    zoneEls.forEach((e, i) => e.classList.toggle("hidden", !shown.zones || !onFloor(zones[i].floor)));
     request();
   }
 
@@ -299,11 +290,10 @@
   $("title").textContent = data.title;
   for (const line of data.summary) $("summary").appendChild(document.createElement("div")).textContent = line;
   const layerBox = $("layers");
-  const c = data.counts;
-  const layerRows = [["map", "map", null], ["targets", `targets (${c.targets} cells)`, "rgb(140,204,255)"],
-    ["dropped", `not targets, clean-up (${c.dropped} cells)`, "rgb(255,166,0)"],
-    ["unseen", `unseen on the raw map (${c.unseen} cells)`, "rgb(230,26,26)"]];
-  if (zones.length) layerRows.push(["zones", `zones (${zones.length})`, "rgba(200,0,0,0.4)"]);
+  const layerRows = RASTERS.map((name) => {
+    const layer = data.layers[name];
+    return [name, layer.label, layer.colour ? `rgb(${layer.colour.join(",")})` : null];
+  });
   layerRows.push(["guards", `guards (${data.guards.length})`, "#fff"]);
   api.layerBoxes = {};
   for (const [key, label, swatch] of layerRows) {
@@ -462,10 +452,6 @@
       const r = data.robots[Number(target.dataset.robot) - 1];
       return `<b>robot ${r.robot}</b><br>${fmt(r.length_m, 1)} m, ${r.stops} stops` +
         (r.time_s == null ? "" : `<br>${fmt(r.time_s / 60, 1)} min`);
-    }
-    if (target.classList.contains("zone")) {
-      const z = zones[Number(target.dataset.zone)];
-      return `<b>zone</b> ${esc(z.kind || "")}` + (z.name ? ` &middot; ${esc(z.name)}` : "");
     }
     return null;
   }
