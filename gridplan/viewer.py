@@ -23,7 +23,6 @@ from __future__ import annotations
 import base64
 import html
 import json
-import logging
 import re
 from importlib import resources
 from pathlib import Path
@@ -32,8 +31,6 @@ import cv2
 import numpy as np
 
 from gridplan.plot import DROPPED_RGB, RAW_UNSEEN_RGB, REACHABLE_ALPHA, REACHABLE_RGB, ROUTE_COLOURS, plan_layers
-
-log = logging.getLogger(__name__)
 
 TILE_PX = 1024        # tiles of a level are at most this many pixels a side
 OVERVIEW_PX = 1024    # the coarsest level fits in this many pixels a side

@@ -295,15 +295,12 @@
     return [name, layer.label, layer.colour ? `rgb(${layer.colour.join(",")})` : null];
   });
   layerRows.push(["guards", `guards (${data.guards.length})`, "#fff"]);
-  api.layerBoxes = {};
   for (const [key, label, swatch] of layerRows) {
-    api.layerBoxes[key] = checkbox(layerBox, label, true, (on) => { shown[key] = on; applyVisibility(); }, swatch);
-    api.layerBoxes[key].dataset.layer = key;
+    checkbox(layerBox, label, true, (on) => { shown[key] = on; applyVisibility(); }, swatch).dataset.layer = key;
   }
-  api.robotBoxes = data.robots.map((r, k) => {
-    const box = checkbox($("robots"), robotText(r), true, (on) => { robotShown[k] = on; applyVisibility(); }, r.colour);
-    box.dataset.robot = k + 1;
-    return box;
+  data.robots.forEach((r, k) => {
+    checkbox($("robots"), robotText(r), true, (on) => { robotShown[k] = on; applyVisibility(); }, r.colour)
+      .dataset.robot = k + 1;
   });
   if (floors) {
     const select = $("floor");
