@@ -83,7 +83,7 @@
       for (const t of level.tiles) {
         const tu = X0 + t.x * lf, tv = -Y1 + t.y * lf, tw = t.w * lf, th = t.h * lf;
         if (tu > u1 || tu + tw < u0 || tv > v1 || tv + th < v0) continue;
-        if (tileReady(t, layer.colour)) {
+        if (api.ready && tileReady(t, layer.colour)) {  // finer tiles once the overview is up
           ctx.drawImage(t.img, tu, tv, tw, th);
           finest = Math.min(finest, level.factor);
         } else if (overviewOk) {  // the overview's part of the tile until the tile is decoded
