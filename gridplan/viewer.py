@@ -94,7 +94,7 @@ def raster_layers(grid, ws, unseen) -> dict:
     for the targets (a tint, averaged over a block), the cells not targets, the unseen ones and,
     when the workspace has zones (``ws.zones.keepout`` / ``.ignore`` masks), the zones (each
     shown where any cell of a block is)."""
-    dropped = ws.reachable & ~ws.targets
+    dropped = ws.raw_targets & ~ws.targets      # not the ignored cells: a layer of their own
     layers = [("map", "map", _grey_map(grid), None, False),
               ("targets", f"targets ({int(ws.targets.sum())} cells)", _alpha(ws.targets, REACHABLE_ALPHA),
                REACHABLE_RGB, False),

@@ -339,7 +339,8 @@ def test_zones_and_floors_show_when_the_plan_has_them(browser, plan_dir, loaded,
     keepout, ignore = np.zeros(shape, bool), np.zeros(shape, bool)
     keepout[100:200, 100:300] = True
     ignore[400:450, 600:700] = True
-    ws = types.SimpleNamespace(**(vars(loaded.workspace) | {"zones": types.SimpleNamespace(keepout=keepout, ignore=ignore)}))
+    zones = types.SimpleNamespace(keepout=keepout, ignore=ignore)
+    ws = types.SimpleNamespace(**(vars(loaded.workspace) | {"zones": zones, "raw_targets": loaded.workspace.reachable & ~ignore}))
     data = json.loads((plan_dir / "plan.json").read_text())
     data["floors"] = [{"name": "ground"}, {"name": "first"}]
     data["guards"][0]["floor"] = 1
