@@ -64,13 +64,74 @@ class RouteFirstParams:
 
 
 @dataclasses.dataclass(frozen=True)
+class SearchParams:
+    """The anytime ruin-and-recreate search after the constructors (ours, beyond the paper;
+    ``gridplan.routing.search``, ``gridplan.kernels.ruin_recreate``).
+
+    ``enabled``: run it on the best constructed routes. Each iteration removes strings of up
+    to ``max_string`` guards from up to ``max_routes`` routes near a random guard and
+    reinserts them (candidate places next to their ``neighbours`` nearest points, each skipped
+    with probability ``blink``); simulated annealing on ``longest + total_weight * total``
+    from ``t_start`` to ``t_end`` mean edges of the start routes over the work cap,
+    ``iters_per_guard`` x guards iterations; it stops early when the longest route has not
+    shrunk for ``max(min_patience, patience_per_guard x guards)`` iterations. ``seed``: its
+    PRNG.
+    """
+
+    enabled: bool = True
+    iters_per_guard: int = 2000
+    patience_per_guard: int = 100
+    min_patience: int = 2000
+    neighbours: int = 40
+    max_routes: int = 3
+    max_string: int = 10
+    blink: float = 0.01
+    two_opt: bool = True
+    total_weight: float = 0.1
+    t_start: float = 0.5
+    t_end: float = 0.01
+    seed: int = 0
+
+    def __post_init__(self):
+        for name in ("iters_per_guard", "patience_per_guard", "min_patience", "neighbours",
+                     "max_routes", "max_string", "seed"):
+            v = getattr(self, name)
+            low = 0 if name == "seed" else 1
+            if isinstance(v, bool) or not isinstance(v, int) or v < low:
+                raise ValueError(f"{name} must be an integer >= {low}, got {v!r}")
+        for name in ("blink", "total_weight", "t_start", "t_end"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not v >= 0:
+                raise ValueError(f"{name} must be a number >= 0, got {v!r}")
+        if not (0 < self.t_end <= self.t_start) or self.blink >= 1:
+            raise ValueError(f"need 0 < t_end <= t_start and blink < 1, got t_start={self.t_start!r}, "
+                             f"t_end={self.t_end!r}, blink={self.blink!r}")
+
+
+def check_time_limit_s(value) -> None:
+    """``time_limit_s``: a number > 0 (seconds), or None for no limit."""
+    if value is None:
+        return
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0 or value == float("inf"):
+        raise ValueError(f"time_limit_s must be a number of seconds > 0 or null, got {value!r}")
+
+
+@dataclasses.dataclass(frozen=True)
 class RoutingParams:
     """All routing parameters: the SOM (paper), the local search and the route-first
-    constructor with the final polishing (improved)."""
+    constructor with the final polishing (improved), the anytime search, and
+    ``time_limit_s``: the seconds ``solve_minmax`` may take (None: no limit; the search then
+    runs to convergence). The search gets what the SOM seeds and constructors leave of it; the
+    result says how the time was spent (``MinMaxResult.timings_s``, ``stopped_by``)."""
 
     som: SOMParams = SOMParams()
     local_search: LocalSearchParams = LocalSearchParams()
     route_first: RouteFirstParams = RouteFirstParams()
+    search: SearchParams = SearchParams()
+    time_limit_s: float | None = 10.0
+
+    def __post_init__(self):
+        check_time_limit_s(self.time_limit_s)
 
 
-__all__ = ["LocalSearchParams", "RouteFirstParams", "RoutingParams", "SOMParams"]
+__all__ = ["LocalSearchParams", "RouteFirstParams", "RoutingParams", "SOMParams", "SearchParams"]

@@ -40,6 +40,11 @@ class MinMaxResult:
     ``lower_bound_kind`` says which (``"farthest"`` or ``"held_karp"``). ``idle_robots``:
     robots with an empty route. ``docks[r]``: the point robot ``r`` starts and ends at
     (``depot``, the first of them, for every robot when they share one start).
+    ``timings_s``: seconds per phase (``som``, ``two_opt``, ``moves``, ``construct``,
+    ``search``; ``bound`` ran beside them) and ``total``. ``stopped_by``: ``"converged"`` (the
+    search ended on its own: the same seeds give the same routes) or ``"budget"``
+    (``RoutingParams.time_limit_s`` ended or shortened it: the routes depend on the machine's
+    speed); ``search_iterations``: the ruin-and-recreate iterations run.
     """
 
     paper: RouteSet
@@ -52,6 +57,9 @@ class MinMaxResult:
     constructor: str = "som"
     route_first_longest: float | None = None
     docks: tuple[int, ...] | None = None
+    timings_s: dict = dataclasses.field(default_factory=dict)
+    stopped_by: str = "converged"
+    search_iterations: int = 0
 
     def __post_init__(self):
         if self.docks is None:

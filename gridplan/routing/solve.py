@@ -3,20 +3,24 @@ from __future__ import annotations
 
 import dataclasses
 import logging
+import time
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
+from gridplan.compile_cache import compile_seconds
 from gridplan.kernels.two_opt import two_opt_routes
 from gridplan.routing import _validate
 from gridplan.routing.local_search import minmax_local_search, nearest_points, route_docks, route_lengths
-from gridplan.routing.params import RoutingParams
+from gridplan.routing.params import RouteFirstParams, RoutingParams, SearchParams
 from gridplan.routing.result import MinMaxResult, RouteSet
 from gridplan.routing.route_first import better, finish as finish_routes, route_first_routes, score
+from gridplan.routing.search import ruin_recreate
 from gridplan.routing.som_batch import cpu_workers, som_routes
-from gridplan.kernels.tsp import minmax_lower_bound
+from gridplan.kernels.tsp import improve_route, minmax_lower_bound
 
 log = logging.getLogger(__name__)
+SEARCH_KICKS = 2
 
 
 def _best(routes_per_seed, dist, docks, seeds) -> RouteSet:
@@ -108,6 +112,7 @@ def solve_minmax(points, *, depot=0, m: int, seeds=1, distances=None,
     ([[1, 2], [3, 4]], 5.236)
     """
     params = params or RoutingParams()
+    clock = _Clock(params.time_limit_s)
     xy = _validate.check_points(points)
     n = len(xy)
     m = _validate.check_int("m", m, low=1)
@@ -127,29 +132,35 @@ def solve_minmax(points, *, depot=0, m: int, seeds=1, distances=None,
         best = _best([routes] * len(seeds), dist, docks, seeds)
         bound = _farthest_bound(*_one_depot(dist, depot))
         return MinMaxResult(best, best, int(docks[0]), seeds, bound, note if m > len(guards) else "",
-                            docks=tuple(docks.tolist()))
+                            docks=tuple(docks.tolist()), timings_s=clock.spent())
 
-    som = som_routes(xy, distances if distances is None else dist, depot=depot, m=m,
-                     seeds=seeds, params=params.som)
-    flat = _two_opt_on_cores([r for routes in som for r in routes], dist, np.tile(docks, len(seeds)))
+    compiled = compile_seconds()
+    som = clock.timed("som", lambda: som_routes(xy, distances if distances is None else dist, depot=depot,
+                                                 m=m, seeds=seeds, params=params.som))
+    clock.exclude("compile", compile_seconds() - compiled)    # JAX's one-off compilations
+    flat = clock.timed("two_opt", lambda: _two_opt_on_cores([r for routes in som for r in routes], dist,
+                                                             np.tile(docks, len(seeds))))
     paper = [flat[k * m:(k + 1) * m] for k in range(len(seeds))]
     nearest = nearest_points(dist, docks, params.local_search.neighbours)
-    improved = _on_cores(lambda sl: [minmax_local_search(routes, dist, docks, params.local_search,
-                                                         nearest=nearest)[0] for routes in paper[sl]],
-                         len(paper))
+    improved = clock.timed("moves", lambda: _on_cores(
+        lambda sl: [minmax_local_search(routes, dist, docks, params.local_search, nearest=nearest)[0]
+                    for routes in paper[sl]], len(paper)))
     paper_set, improved_set = _best(paper, dist, docks, seeds), _best(improved, dist, docks, seeds)
-    # the bound (compiled, nogil) on a second core while the best seeds are polished; its step
-    # target is the best longest route so far
+    # the bound (compiled, nogil) on a second core while the best seeds are polished and
+    # searched; its step target is the best longest route so far
     bounding = ThreadPoolExecutor(1)
     try:
-        bound_job = bounding.submit(lower_bound, dist, depot, m, upper=improved_set.longest)
-        improved_set, constructor, rf_longest = _polish(improved, improved_set, dist, docks, depot, m,
-                                                        guards, nearest, params)
+        bound_job = bounding.submit(clock.timed, "bound", lambda: lower_bound(dist, depot, m,
+                                                                             upper=improved_set.longest))
+        improved_set, constructor, rf_longest = clock.timed("construct", lambda: _polish(
+            improved, improved_set, dist, docks, depot, m, guards, nearest, params))
+        improved_set, stopped_by, iterations = _search(improved_set, dist, docks, guards, params, clock)
         bound, kind = bound_job.result()
     finally:    # an exception in the polish leaves the bound's thread to end on its own
         bounding.shutdown(wait=False, cancel_futures=True)
     result = MinMaxResult(paper_set, improved_set, int(docks[0]), seeds, bound, "", kind, constructor, rf_longest,
-                          docks=tuple(docks.tolist()))
+                          docks=tuple(docks.tolist()), timings_s=clock.spent(), stopped_by=stopped_by,
+                          search_iterations=iterations)
     if result.idle_robots:
         result = dataclasses.replace(result, note=f"{result.idle_robots} of {m} robots stay at {_home(depot)}")
     log.info("solve_minmax: n=%d m=%d seeds=%d paper %.4g improved %.4g (%s; lower bound %.4g, %s)",
@@ -171,13 +182,15 @@ def _polish(improved, improved_set, dist, docks, depot, m, guards, nearest, para
         near_t = nearest[:, :16] if k is not None and k >= 16 else nearest_points(dist, docks, 16)
 
         def finish(routes):
+            if params.search.enabled:     # the search finishes the best of them (measured: a
+                return [list(r) for r in routes]   # polished start ends no shorter, for seconds)
             return finish_routes(routes, dist, docks, ls, nearest, near_t, with_tidy=rf.tidy)
 
         keys = [score(r, dist, docks) for r in improved]
         order = sorted(range(len(improved)), key=lambda k: (keys[k][0], k))   # as _best: first min
         candidates = [(finish(improved[k]), "som") for k in order[:rf.polish_seeds]]
         if build:
-            built = finish(route_first_routes(dist, depot, m, rf))
+            built = finish(route_first_routes(dist, depot, m, _with_search(rf, params.search)))
             rf_longest = float(route_lengths(built, dist, docks).max())
             candidates.append((built, "route_first"))
         best_key = score(final, dist, docks)
@@ -192,6 +205,61 @@ def _polish(improved, improved_set, dist, docks, depot, m, guards, nearest, para
                                 route_lengths(final, dist, docks), improved_set.per_seed_longest,
                                 improved_set.best_seed, improved_set.per_seed_total)
     return improved_set, constructor, rf_longest
+
+
+class _Clock:
+    """The routing budget: seconds per phase and the deadline (None: no limit); JAX's
+    compilations (``compile``) are not charged to it."""
+
+    def __init__(self, time_limit_s: float | None):
+        self.start = time.perf_counter()
+        self.deadline = None if time_limit_s is None else self.start + time_limit_s
+        self.seconds: dict[str, float] = {}
+
+    def timed(self, phase: str, fn):
+        t = time.perf_counter()
+        try:
+            return fn()
+        finally:
+            self.seconds[phase] = self.seconds.get(phase, 0.0) + time.perf_counter() - t
+
+    def exclude(self, phase: str, seconds: float) -> None:
+        """Seconds not charged to the budget (the deadline moves by them), kept as ``phase``."""
+        if seconds > 0:
+            self.seconds[phase] = self.seconds.get(phase, 0.0) + seconds
+            if self.deadline is not None:
+                self.deadline += seconds
+
+    def spent(self) -> dict[str, float]:
+        """Each phase's seconds and ``total`` (the bound runs beside the others)."""
+        return {**{k: round(v, 4) for k, v in self.seconds.items()},
+                "total": round(time.perf_counter() - self.start, 4)}
+
+
+def _search(improved_set: RouteSet, dist, docks, guards, params: RoutingParams, clock: _Clock):
+    """The anytime search (:func:`ruin_recreate`) from the best routes so far, kept when better
+    (longest, then total); returns the route set, ``stopped_by`` and the iterations run."""
+    if not params.search.enabled:
+        return improved_set, "converged", 0
+    out = clock.timed("search", lambda: ruin_recreate(improved_set.routes, dist, docks, params.search,
+                                                      deadline=clock.deadline))
+    if sorted(g for r in out.routes for g in r) != guards:      # defensive: never lose a guard
+        log.warning("solve_minmax: the search's routes do not visit every guard once: dropped")
+        return improved_set, out.stopped_by, out.iterations
+    routes = [improve_route(r, dist, int(d)) for r, d in zip(out.routes, docks)]   # 2-opt + Or-opt each
+    if better(score(routes, dist, docks), score(improved_set.routes, dist, docks)):
+        routes = tuple(tuple(int(g) for g in r) for r in routes)
+        improved_set = dataclasses.replace(improved_set, routes=routes, lengths=route_lengths(routes, dist, docks))
+    return improved_set, out.stopped_by, out.iterations
+
+
+def _with_search(rf: RouteFirstParams, search: SearchParams) -> RouteFirstParams:
+    """The constructor's tour gets at most ``SEARCH_KICKS`` kicks per point when the search
+    follows (measured on nrw1379, m = 5: 20 kicks cost 1.3 s more and the search ended no
+    shorter)."""
+    if not search.enabled or rf.kicks_per_point <= SEARCH_KICKS:
+        return rf
+    return dataclasses.replace(rf, kicks_per_point=SEARCH_KICKS)
 
 
 def _home(depot) -> str:
