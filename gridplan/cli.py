@@ -75,6 +75,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--placements", type=_integer, help="placement seeds (default 1)")
     p.add_argument("--routings", type=_integer, help="routing seeds per placement, batched (default 16)")
     p.add_argument("--seed", type=_integer, help="first seed (default 0)")
+    p.add_argument("--time-limit", dest="time_limit_s", type=_number,
+                   help="seconds routing may take (default 10; the search stops sooner when it converges)")
     p.add_argument("--cell", dest="cell_m", type=_number,
                    help="planning cell in metres, a multiple of the map's resolution: placement and routes on "
                         "that coarser grid, certificate at the map's own (default: the map's, or coarser "
@@ -140,7 +142,8 @@ def _plan_params(args):
     base = PlanParams.from_yaml(args.config) if args.config else PlanParams()
     overrides = {k: getattr(args, k) for k in ("range_m", "robots", "start_xy", "method", "coverage",
                                                "speed_mps", "dwell_s", "robot_radius_m", "placements",
-                                               "routings", "seed", "cell_m", "memory_budget_gib")
+                                               "routings", "seed", "cell_m", "memory_budget_gib",
+                                               "time_limit_s")
                  if getattr(args, k) is not None}
     data = base.to_dict() | overrides
     data["map"] = data["map"] | _map_overrides(args)
@@ -174,13 +177,29 @@ def _summary(plan) -> str:
     if len(longest) > 1:
         lines.append(f"runs       {len(longest)}: longest avg {longest.mean():.2f} {unit}, dev {longest.std():.2f} "
                      f"{unit}, best {longest.min():.2f} {unit}")
-    stages = {k: v for k, v in plan.timings_s.items() if k != "compile_s"}
+    stages = {k: v for k, v in plan.timings_s.items() if k != "compile_s" and not _routing_phase(k)}
     compile_note = (f" (of which JAX compilation {plan.timings_s['compile_s']:.2f} s)"
                     if "compile_s" in plan.timings_s else "")
     lines.append("time       " + ", ".join(f"{k[:-2]} {v:.2f} s" for k, v in stages.items()) + compile_note)
+    lines += _routing_lines(plan)
     if plan.note:
         lines.append(f"note       {plan.note}")
     return "\n".join(lines)
+
+
+def _routing_phase(key: str) -> bool:
+    """``routing_<phase>_s``: a part of ``routing_s`` (the bound's runs beside the others)."""
+    return key.startswith("routing_") and key != "routing_s"
+
+
+def _routing_lines(plan) -> list[str]:
+    """How routing's time was spent: the search's end and the phases' seconds."""
+    r = plan.routing
+    if not r:
+        return []
+    phases = ", ".join(f"{k[8:-2]} {v:.2f} s" for k, v in plan.timings_s.items() if _routing_phase(k))
+    limit = "no limit" if r["time_limit_s"] is None else f"limit {r['time_limit_s']:g} s"
+    return [f"routing    search {r['stopped_by']} after {r['search_iterations']} iterations ({limit}): {phases}"]
 
 
 def _objective_lines(plan) -> list[str]:

@@ -16,7 +16,9 @@ lower_bound_m, lower_bound_kind ("farthest": twice the farthest guard;
 objective's lower bound), longest_paper_m, certificate{fraction, target,
 observable_cells, unobservable_cells, reachable_cells (the targets), raw_fraction,
 raw_reachable_cells, raw_unseen_cells, method, resolution_m, range_px}, seeds{seed, placement_seed,
-routing_seed, routes_from (som | route_first), placement_seeds, routing_seeds}, params, timings_s,
+routing_seed, routes_from (som | route_first), placement_seeds, routing_seeds}, params, timings_s
+(``routing_<phase>_s``: how routing's time was spent), routing{time_limit_s, stopped_by
+(converged | budget), search_iterations},
 runs[{placement_seed, routing_seed, guards, longest_paper_m, longest_m, longest_paper_s,
 longest_s}], note``. Under a time objective (``objective.kind == "time"``) ``time_s`` is each
 robot's driving time plus its dwell, the bound, the gap and the runs' ``*_s`` are in seconds,
@@ -117,6 +119,7 @@ def plan_to_dict(plan) -> dict:
         "seeds": plan.seeds,
         "params": plan.params,
         "timings_s": plan.timings_s,
+        "routing": plan.routing,
         "runs": [run.__dict__ for run in plan.runs],
         "note": plan.note,
     }

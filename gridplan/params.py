@@ -21,7 +21,7 @@ from gridplan.errors import ParamError
 from gridplan.kernels.som_params import SOMParams
 from gridplan.placement._registry import check_method_name
 from gridplan.placement.params import BPParams, RDSParams, check_coverage
-from gridplan.routing.params import LocalSearchParams, RouteFirstParams
+from gridplan.routing.params import LocalSearchParams, RouteFirstParams, SearchParams, check_time_limit_s
 
 
 @dataclasses.dataclass(frozen=True)
@@ -63,6 +63,10 @@ class PlanParams:
     the certificate and its repair at the map's own; ``gridplan.coarse``); None: the map's own,
     unless it has more than ``max_cells`` cells (None: never coarser). ``memory_budget_gib``:
     a plan estimated to need more is refused up front (None: no check).
+
+    ``time_limit_s`` (ours): routing's share of the plan, the seconds each placement's routing
+    call may take (``placements`` calls share it equally; None: no limit, the search runs to
+    convergence); ``search``: the anytime search it bounds (``gridplan.routing.search``).
     """
 
     range_m: float = 3.0
@@ -85,9 +89,15 @@ class PlanParams:
     som: SOMParams = SOMParams()
     local_search: LocalSearchParams = LocalSearchParams()
     route_first: RouteFirstParams = RouteFirstParams()
+    search: SearchParams = SearchParams()
+    time_limit_s: float | None = 10.0
 
     def __post_init__(self):
         _check_number("range_m", self.range_m, positive=True)
+        try:
+            check_time_limit_s(self.time_limit_s)
+        except ValueError as exc:
+            raise ParamError(str(exc)) from None
         _check_number("robot_radius_m", self.robot_radius_m, positive=False)
         for name in ("robots", "placements", "routings"):
             _check_count(name, getattr(self, name))

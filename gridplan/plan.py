@@ -185,7 +185,9 @@ def place_guards(ws: Workspace, params: PlanParams, seed: int, planning: CoarseP
 def route_guards(placed: PlacedGuards, robots: int, routing_seeds, params: PlanParams):
     """MinMax routes for ``robots`` robots over the placed guards, all routing seeds batched,
     in the objective's unit (metres, or seconds with ``params.speed_mps``)."""
-    routing = RoutingParams(som=params.som, local_search=params.local_search, route_first=params.route_first)
+    share_s = None if params.time_limit_s is None else params.time_limit_s / params.placements
+    routing = RoutingParams(som=params.som, local_search=params.local_search, route_first=params.route_first,
+                            search=params.search, time_limit_s=share_s)
     costs = mission_costs(placed.lengths_m, speed_mps=params.speed_mps, dwell_s=params.dwell_s,
                           docks=range(placed.n_docks))
     depot = 0 if placed.robot_dock is None else list(placed.robot_dock)
@@ -218,6 +220,9 @@ def plan(map_or_path=None, params: PlanParams | None = None, *, progress: bool =
         t0 = time.perf_counter()
         result = route_guards(placed, params.robots, routing_seeds, params)
         timings["routing_s"] += time.perf_counter() - t0
+        for phase, seconds in result.timings_s.items():      # how routing's time was spent
+            if phase != "total":
+                timings[f"routing_{phase}_s"] = timings.get(f"routing_{phase}_s", 0.0) + seconds
         timings["placement_s"] += placed.placement_s
         timings["distances_s"] += placed.distances_s
         for r_seed, paper, longest in zip(routing_seeds, result.paper.per_seed_longest.tolist(),
@@ -283,8 +288,19 @@ def plan(map_or_path=None, params: PlanParams | None = None, *, progress: bool =
         params=params.to_dict(),
         timings_s={k: round(v, 4) for k, v in timings.items()},
         runs=tuple(runs),
-        note=result.note,
+        note=_with_budget_note(result.note, result.stopped_by, params.time_limit_s),
+        routing={"time_limit_s": params.time_limit_s, "stopped_by": result.stopped_by,
+                 "search_iterations": int(result.search_iterations)},
         grid=grid,
         raw_unseen_rc=placement.raw_unseen_rc,
         workspace=ws,
     )
+
+
+def _with_budget_note(note: str, stopped_by: str, time_limit_s) -> str:
+    """The routing note, and when the time budget ended the search, that it did."""
+    if stopped_by != "budget":
+        return note
+    budget = (f"the routing time limit ({time_limit_s:g} s) ended the search: another run or machine "
+              "may give other routes")
+    return f"{note}; {budget}" if note else budget

@@ -83,6 +83,7 @@ class Plan:
     workspace: object | None = dataclasses.field(default=None, repr=False)
     lower_bound_kind: str = "farthest"      # which bound lower_bound_m is (gridplan.routing)
     objective: dict = dataclasses.field(default_factory=lambda: {"kind": "length", "unit": "m"})
+    routing: dict = dataclasses.field(default_factory=dict)   # time_limit_s, stopped_by, search_iterations
 
     @property
     def longest_m(self) -> float:

@@ -79,9 +79,9 @@ class SearchParams:
     """
 
     enabled: bool = True
-    iters_per_guard: int = 2000
-    patience_per_guard: int = 100
-    min_patience: int = 2000
+    iters_per_guard: int = 1000
+    patience_per_guard: int = 250
+    min_patience: int = 1000
     neighbours: int = 40
     max_routes: int = 3
     max_string: int = 10

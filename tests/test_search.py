@@ -1,0 +1,120 @@
+"""The routing time budget and the anytime ruin-and-recreate search (issue 24)."""
+import itertools
+import time
+
+import numpy as np
+import pytest
+
+from gridplan.errors import ParamError
+from gridplan.params import PlanParams
+from gridplan.routing import RoutingParams, solve_minmax
+from gridplan.routing.local_search import route_length
+from gridplan.routing.params import SearchParams
+from gridplan.routing.route_first import score
+from gridplan.routing.search import ruin_recreate
+
+# what the search may overrun its deadline by: one chunk (search.CHUNK_S) and the copy-out,
+# with room for a loaded 2-core machine
+OVERHEAD_S = 0.25
+
+
+def _dist(xy):
+    return np.linalg.norm(xy[:, None] - xy[None], axis=-1)
+
+
+def _valid(routes, n, docks=(0,)):
+    return sorted(g for r in routes for g in r) == [i for i in range(n) if i not in docks]
+
+
+def _brute_force(d, m):
+    guards = range(1, len(d))
+    tsp = {}
+
+    def best(sub):
+        if sub not in tsp:
+            tsp[sub] = min((route_length(p, d, 0) for p in itertools.permutations(sub)), default=0.0)
+        return tsp[sub]
+
+    return min(max(best(tuple(g for g, lab in zip(guards, labels) if lab == r)) for r in range(m))
+               for labels in itertools.product(range(m), repeat=len(d) - 1))
+
+
+def test_a_tiny_budget_ends_the_search_on_time_with_valid_routes():
+    """A deadline 0.2 s away: back within the overhead, every guard once, no worse, 'budget'."""
+    xy = np.random.default_rng(1).uniform(0, 100, (400, 2))
+    d = _dist(xy)
+    start = [list(range(1 + k, 400, 4)) for k in range(4)]
+    ruin_recreate(start, d, [0] * 4, SearchParams(iters_per_guard=1))       # load the kernel
+    t = time.perf_counter()
+    out = ruin_recreate(start, d, [0] * 4, SearchParams(iters_per_guard=10_000), deadline=t + 0.2)
+    wall = time.perf_counter() - t
+    assert out.stopped_by == "budget" and out.iterations > 0
+    assert wall <= 0.2 + OVERHEAD_S
+    assert _valid(out.routes, 400)
+    assert score(out.routes, d, 0)[0] < score(start, d, 0)[0]
+
+
+def test_small_instances_converge_the_same_way_twice():
+    """No deadline (or a far one): 'converged', the same routes each time, well before the cap."""
+    xy = np.random.default_rng(2).uniform(0, 100, (40, 2))
+    d = _dist(xy)
+    start = [list(range(1, 20)), list(range(20, 40)), []]
+    params = SearchParams(seed=3)
+    a = ruin_recreate(start, d, 0, params)
+    b = ruin_recreate(start, d, 0, params, deadline=time.perf_counter() + 60)
+    assert a.stopped_by == b.stopped_by == "converged"
+    assert a.routes == b.routes and a.iterations == b.iterations < params.iters_per_guard * 39
+    assert _valid(a.routes, 40) and a.routes != start
+    assert score(a.routes, d, 0) < score(start, d, 0)
+
+
+@pytest.mark.parametrize("instance", range(3))
+def test_the_search_alone_reaches_the_brute_force_optimum(instance):
+    """7 points, 2 robots, from all guards on one route: the exact optimum."""
+    xy = np.random.default_rng(20 + instance).random((7, 2))
+    d = _dist(xy)
+    out = ruin_recreate([list(range(1, 7)), []], d, 0, SearchParams())
+    assert max(route_length(r, d, 0) for r in out.routes) == pytest.approx(_brute_force(d, 2))
+
+
+# the shapes of test_solve_minmax.py's SOM runs (20 points, m = 3, 4 seeds): no new JAX compilation
+XY = np.random.default_rng(13).random((20, 2)) * 50
+SEEDS = [3, 1, 4, 6]
+
+
+def test_solve_minmax_says_how_the_time_was_spent():
+    """Phases timed, the search converged on a small set (deterministic), no worse than without
+    it, the paper's SOM + 2-opt untouched."""
+    res = solve_minmax(XY, depot=5, m=3, seeds=SEEDS)
+    assert res.stopped_by == "converged" and res.search_iterations > 0
+    assert {"som", "two_opt", "moves", "construct", "search", "bound", "total"} <= set(res.timings_s)
+    assert res.routes == solve_minmax(XY, depot=5, m=3, seeds=SEEDS).routes
+    off = solve_minmax(XY, depot=5, m=3, seeds=SEEDS, params=RoutingParams(search=SearchParams(enabled=False)))
+    assert off.search_iterations == 0 and "search" not in off.timings_s
+    assert res.longest <= off.longest + 1e-9
+    assert res.paper.longest == off.paper.longest
+
+
+def test_solve_minmax_holds_a_short_budget():
+    """time_limit_s = 0.3 and a search that would not stop: routing (JAX compilation aside)
+    ends near the limit and says 'budget'."""
+    endless = SearchParams(iters_per_guard=10**7, patience_per_guard=10**7)
+    res = solve_minmax(XY, depot=5, m=3, seeds=SEEDS, params=RoutingParams(time_limit_s=0.3, search=endless))
+    assert res.stopped_by == "budget"
+    assert res.timings_s["total"] - res.timings_s.get("compile", 0.0) <= 0.3 + OVERHEAD_S
+    assert _valid(res.routes, 20, docks=(5,))
+
+
+@pytest.mark.parametrize("value", [0, -1, "10", float("inf"), True])
+def test_bad_time_limits_are_refused(value):
+    with pytest.raises(ParamError, match="time_limit_s"):
+        PlanParams(time_limit_s=value)
+    with pytest.raises(ValueError, match="time_limit_s"):
+        RoutingParams(time_limit_s=value)
+
+
+def test_time_limit_from_a_config():
+    assert PlanParams.from_dict({"time_limit_s": None}).time_limit_s is None
+    assert PlanParams.from_dict({"time_limit_s": 2.5, "search": {"seed": 1}}).search.seed == 1
+    with pytest.raises(ParamError, match="search"):
+        PlanParams.from_dict({"search": {"max_string": 0}})
