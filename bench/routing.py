@@ -11,6 +11,7 @@ placement seed (another guard count, same bucket) costs.
     python bench/routing.py                 # a few minutes
     python bench/routing.py --scaling 250 500 1000 2000 --peers    # issue 14's rows (long)
     python bench/routing.py --willow --peers                     # cleaned willow, 945 points
+    python bench/routing.py --mils --time-limit 10               # MILS Set II, gap and wall per case
     python bench/routing.py --missions     # time objective vs metres; 4 docks vs OR-Tools
     python bench/routing.py --seed-counts 1 16 --sizes 200 --skip-random
     python bench/routing.py --only-map --seed-counts 1 16 64
@@ -18,6 +19,7 @@ placement seed (another guard count, same bucket) costs.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import platform
 import time
@@ -213,6 +215,44 @@ def willow(seeds: int, peers: bool, params: RoutingParams, m: int = 4) -> None:
               f"{ortools_minmax(dist, m, 0, wall)[0]:.1f} m")
 
 
+MILS_CASES = (("kroa200", 3), ("kroa200", 5), ("lin318", 3), ("lin318", 5), ("nrw1379", 3), ("nrw1379", 5))
+
+
+def load_mils(name: str) -> np.ndarray:
+    """``../shared/mtsp/mils/<name>.txt``: a header line, then ``id x y`` (city 1 the depot)."""
+    from mtsp import MTSP
+    rows = [line.split() for line in (MTSP / "mils" / f"{name}.txt").read_text().splitlines()[1:] if line.strip()]
+    return np.array([[float(r[1]), float(r[2])] for r in rows])
+
+
+def mils(seeds: int, params: RoutingParams, cases=MILS_CASES) -> list[float]:
+    """Set II (``../shared/mtsp/mils/``, unrounded Euclidean) at ``params.time_limit_s``: gap
+    to the best known and wall per case, warm (a first call with a 0.1 s limit compiles)."""
+    import csv
+
+    from mtsp import MTSP
+    with open(MTSP / "mils" / "best_known.csv") as f:
+        known = {(r["instance"], int(r["m"])): float(r["best_known_minmax"]) for r in csv.DictReader(f)}
+    print(f"\n### MILS Set II, time_limit_s = {params.time_limit_s}, {seeds} SOM seeds (warm)\n")
+    print("| instance | m | best known | gridplan | gap | wall s | stopped by | iterations | "
+          "som / construct / search s |\n|---|---|---|---|---|---|---|---|---|")
+    gaps = []
+    for name, m in cases:
+        xy = load_mils(name)
+        solve_minmax(xy, m=m, seeds=seeds, params=dataclasses.replace(params, time_limit_s=0.1))
+        t = time.perf_counter()
+        res = solve_minmax(xy, m=m, seeds=seeds, params=params)
+        wall = time.perf_counter() - t
+        ref = known[(name, m)]
+        gaps.append(100 * (res.longest / ref - 1))
+        ts = res.timings_s
+        print(f"| {name} | {m} | {ref:g} | {res.longest:.1f} | {gaps[-1]:+.2f} % | {wall:.2f} | {res.stopped_by} | "
+              f"{res.search_iterations} | {ts.get('som', 0):.2f} / {ts.get('construct', 0):.2f} / "
+              f"{ts.get('search', 0):.2f} |", flush=True)
+    print(f"- mean gap {np.mean(gaps):+.2f} %, largest {np.max(gaps):+.2f} %")
+    return gaps
+
+
 def som_params(gain0: str | None) -> SOMParams:
     """``--gain0``: None -> the default, 'somhom' -> Somhom's rule, else a number."""
     if gain0 is None:
@@ -255,7 +295,10 @@ def main(argv=None):
                     help="issue 14's uniform random rows for these n (then only these)")
     ap.add_argument("--scaling-m", nargs="+", type=int, default=None,
                     help="robots per --scaling row (default 4 each, plus 2000 x 8 when 2000 is asked)")
-    ap.add_argument("--seeds", type=int, default=64)
+    ap.add_argument("--seeds", type=int, default=None, help="SOM seeds (default 64; 4 with --mils)")
+    ap.add_argument("--time-limit", dest="time_limit_s", type=float, default=10.0,
+                    help="RoutingParams.time_limit_s (default 10; 0: none)")
+    ap.add_argument("--mils", action="store_true", help="MILS Set II (kroa200, lin318, nrw1379; m = 3, 5)")
     ap.add_argument("--peers", action="store_true", help="LKH-3 (elkai) and OR-Tools at equal time")
     ap.add_argument("--willow", action="store_true", help="the cleaned willow instance only")
     ap.add_argument("--missions", action="store_true",
@@ -268,7 +311,13 @@ def main(argv=None):
               f"load average {os.getloadavg()[0]:.1f}")
         missions.main()
         return
-    routing = RoutingParams(som=som_params(args.gain0))
+    routing = RoutingParams(som=som_params(args.gain0), time_limit_s=args.time_limit_s or None)
+    if args.mils:
+        print(f"machine: {platform.node()} {platform.machine()}, {os.cpu_count()} CPUs, "
+              f"load average {os.getloadavg()[0]:.1f}")
+        mils(args.seeds or 4, routing)
+        return
+    args.seeds = args.seeds or 64
     if args.scaling or args.willow:
         print(f"machine: {platform.node()} {platform.machine()}, {os.cpu_count()} CPUs, "
               f"load average {os.getloadavg()[0]:.1f}")

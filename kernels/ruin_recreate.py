@@ -21,11 +21,10 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from gridplan.kernels.two_opt import MAX_STEPS, two_opt_tour_compiled
-
 _JIT = dict(cache=True, nogil=True)
 _NONE = np.int64(-1)
 _FIRST = np.int64(0)
+LOCAL_NEAR = 16    # the 2-opt after a recreate tries each end's 16 nearest points
 # counters: the iteration reached, iterations since the best improved, accepted, improved
 IT, SINCE, ACCEPTED, IMPROVED = 0, 1, 2, 3
 
@@ -203,6 +202,63 @@ def _insert(R, size, lengths, D, docks, near, route_of, index, rng, g, blink,
 
 
 @nb.njit(**_JIT)
+def _gain(buf, c, j, D):
+    """The 2-opt gain of removing tour edges ``c`` and ``j`` (``|c - j| >= 2``)."""
+    a, b = min(c, j), max(c, j)
+    return D[buf[a], buf[a + 1]] + D[buf[b], buf[b + 1]] - D[buf[a], buf[b]] - D[buf[a + 1], buf[b + 1]]
+
+
+@nb.njit(**_JIT)
+def _two_opt_around(R, size, s, D, docks, near, route_of, index, mark, buf, tol):
+    """2-opt of route ``s`` by moves that remove an edge at a ``mark``-ed guard (the ones just
+    reinserted) and add one to a near point (neighbour lists, the first ``LOCAL_NEAR``), the
+    best such move an edge, until none improves. ``index`` follows the reversals. Returns
+    whether the route changed."""
+    k = size[s]
+    if k < 3:
+        return False
+    buf[0] = docks[s]
+    for i in range(k):
+        buf[i + 1] = R[s, i]
+    buf[k + 1] = docks[s]
+    K = min(near.shape[1], LOCAL_NEAR)
+    changed = False
+    for _ in range(k):
+        improved = False
+        for c in range(k + 1):
+            a, b = buf[c], buf[c + 1]
+            if not (mark[a] or mark[b]):
+                continue
+            best_gain, best_j = tol, _NONE
+            for side in range(2):
+                x = a if side == 0 else b
+                for q in range(K):
+                    w = near[x, q]
+                    if route_of[w] != s:
+                        continue
+                    j = index[w] + 1 - side        # new edge (a, w): j at w; (b, w): j before w
+                    if j < c - 1 or j > c + 1:
+                        gain = _gain(buf, c, j, D)
+                        if gain > best_gain:
+                            best_gain, best_j = gain, j
+            if best_j >= 0:
+                lo, hi = min(c, best_j) + 1, max(c, best_j)
+                while lo < hi:
+                    buf[lo], buf[hi] = buf[hi], buf[lo]
+                    index[buf[lo]], index[buf[hi]] = lo - 1, hi - 1
+                    lo += 1
+                    hi -= 1
+                improved = True
+                changed = True
+        if not improved:
+            break
+    if changed:
+        for i in range(k):
+            R[s, i] = buf[i + 1]
+    return changed
+
+
+@nb.njit(**_JIT)
 def search_chunk(R, size, lengths, best_R, best_size, best_lengths, D, docks, near, guards,
                  route_of, index, rng, counters, n_iters, total_iters, patience, t_start, t_end,
                  total_weight, max_routes, max_string, blink, two_opt, tol):
@@ -219,6 +275,7 @@ def search_chunk(R, size, lengths, best_R, best_size, best_lengths, D, docks, ne
     dist_order = np.empty(N)
     sorted_ = np.empty(N, np.int64)
     buf = np.empty(N + 2, np.int64)
+    mark = np.zeros(N, np.bool_)
     current, _, _ = _score(lengths, total_weight)
     _, b_long, b_total = _score(best_lengths, 0.0)
     ratio = t_end / t_start
@@ -248,24 +305,15 @@ def search_chunk(R, size, lengths, best_R, best_size, best_lengths, D, docks, ne
         for j in range(count):
             _insert(R, size, lengths, D, docks, near, route_of, index, rng, removed[j], blink,
                     touched, keep, keep_size, keep_len)
-        for s in range(m):                   # exact lengths of the changed routes
+            mark[removed[j]] = True
+        for s in range(m):                   # 2-opt around the reinserted guards; exact lengths
             if touched[s]:
-                lengths[s] = _length(R, size, s, D, docks)
-        f, longest, total = _score(lengths, total_weight)
-        if two_opt and (longest < b_long - tol or (longest <= b_long + tol and total < b_total - tol)):
-            for s in range(m):               # a new best: 2-opt its changed routes first
-                if touched[s] and size[s] >= 3:
-                    k = size[s]
-                    buf[0] = docks[s]
-                    for i in range(k):
-                        buf[i + 1] = R[s, i]
-                    buf[k + 1] = docks[s]
-                    two_opt_tour_compiled(buf[:k + 2], k, D, tol, MAX_STEPS)
-                    for i in range(k):
-                        R[s, i] = buf[i + 1]
+                if two_opt and _two_opt_around(R, size, s, D, docks, near, route_of, index, mark, buf, tol):
                     _reindex(R, size, s, route_of, index, _FIRST)
-                    lengths[s] = _length(R, size, s, D, docks)
-            f, longest, total = _score(lengths, total_weight)
+                lengths[s] = _length(R, size, s, D, docks)
+        for j in range(count):
+            mark[removed[j]] = False
+        f, longest, total = _score(lengths, total_weight)
         if f < current - temp * np.log(max(_uniform(rng), 1e-300)):
             current = f
             counters[ACCEPTED] += 1

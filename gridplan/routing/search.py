@@ -4,9 +4,10 @@
 ``gridplan.kernels.ruin_recreate`` in chunks of iterations, reading the clock between chunks.
 It ends when (a) the longest route has not shrunk for ``patience`` iterations or the work cap
 (``iters_per_guard`` x guards, the length of the annealing schedule) is reached:
-``stopped_by == "converged"``, the same routes for the same seed; or (b) the deadline would be
-passed: ``stopped_by == "budget"``; then the schedule was fitted to the time left (measured
-iteration rate), so the routes depend on the machine's speed, and the result says so.
+``stopped_by == "converged"``, the same routes for the same seed; or (b) the work cap would not
+fit before the deadline (measured iteration rate): the schedule is then fitted to the time
+left and runs to the deadline, patience ignored, ``stopped_by == "budget"``: the routes depend
+on the machine's speed, and the result says so.
 
 Example::
 
@@ -100,6 +101,7 @@ def ruin_recreate(routes, dist: np.ndarray, depot, params: SearchParams, *,
             # chunk's rate (loading the compiled kernel) is not trusted
             total = int(counters[IT] + rate * left)
             shaped = True
+            patience = total          # the routes depend on the clock now: use all of it
         first = False
         chunk = int(max(1, min(rate * CHUNK_S, rate * left)))
     stopped = "budget" if shaped else "converged"
