@@ -68,17 +68,19 @@ class SearchParams:
     """The anytime ruin-and-recreate search after the constructors (ours, beyond the paper;
     ``gridplan.routing.search``, ``gridplan.kernels.ruin_recreate``).
 
-    ``enabled``: run it on the best constructed routes. Each iteration removes strings of up
+    ``enabled``: run it on the best constructed routes, ``starts`` independent runs (PRNG
+    ``seed``, ``seed + 1``, ...; one CPU core each, the best kept). Each iteration removes strings of up
     to ``max_string`` guards from up to ``max_routes`` routes near a random guard and
     reinserts them (candidate places next to their ``neighbours`` nearest points, each skipped
     with probability ``blink``); simulated annealing on ``longest + total_weight * total``
     from ``t_start`` to ``t_end`` mean edges of the start routes over the work cap,
     ``iters_per_guard`` x guards iterations; it stops early when the longest route has not
-    shrunk for ``max(min_patience, patience_per_guard x guards)`` iterations. ``seed``: its
-    PRNG.
+    shrunk for ``max(min_patience, patience_per_guard x guards)`` iterations. ``two_opt``:
+    after each recreate, 2-opt moves at the reinserted guards (their 16 nearest points).
     """
 
     enabled: bool = True
+    starts: int = 2
     iters_per_guard: int = 1000
     patience_per_guard: int = 250
     min_patience: int = 1000
@@ -93,7 +95,7 @@ class SearchParams:
     seed: int = 0
 
     def __post_init__(self):
-        for name in ("iters_per_guard", "patience_per_guard", "min_patience", "neighbours",
+        for name in ("starts", "iters_per_guard", "patience_per_guard", "min_patience", "neighbours",
                      "max_routes", "max_string", "seed"):
             v = getattr(self, name)
             low = 0 if name == "seed" else 1

@@ -22,6 +22,7 @@ Example::
 """
 from __future__ import annotations
 
+import dataclasses
 import time
 from typing import NamedTuple
 
@@ -80,7 +81,7 @@ def ruin_recreate(routes, dist: np.ndarray, depot, params: SearchParams, *,
     patience = max(params.min_patience, params.patience_per_guard * len(guards))
     chunk = FIRST_CHUNK
     shaped = False           # whether the clock ever shortened the schedule
-    first = True
+    first, since_it, since_t = True, 0, t0
     while True:
         c0 = time.perf_counter()
         done = search_chunk(R, size, lengths, best_R, best_size, best_lengths, D, docks, near, guards,
@@ -91,19 +92,48 @@ def ruin_recreate(routes, dist: np.ndarray, depot, params: SearchParams, *,
         now = time.perf_counter()
         if done < chunk:                         # patience, or the schedule's end
             break
-        rate = done / max(now - c0, 1e-6)
         left = np.inf if deadline is None else deadline - now
         if left <= 0:
             shaped = True
             break
-        if not first and counters[IT] + rate * left < cap:
-            # fit the schedule to the time left (never longer than the work cap); the first
-            # chunk's rate (loading the compiled kernel) is not trusted
-            total = int(counters[IT] + rate * left)
-            shaped = True
-            patience = total          # the routes depend on the clock now: use all of it
-        first = False
+        if first:     # the first chunk's rate (loading the compiled kernel) is not trusted
+            first, since_it, since_t = False, int(counters[IT]), now
+            rate = done / max(now - c0, 1e-6)
+        else:         # the rate since then: steadier on a loaded machine than one chunk's
+            rate = (counters[IT] - since_it) / max(now - since_t, 1e-6)
+            if counters[IT] + rate * left < cap:
+                # fit the schedule to the time left (never longer than the work cap); the
+                # routes depend on the clock now, so use all of it (no patience)
+                total = int(counters[IT] + rate * left)
+                shaped, patience = True, cap
+            elif shaped:
+                total = cap
         chunk = int(max(1, min(rate * CHUNK_S, rate * left)))
     stopped = "budget" if shaped else "converged"
     out = [best_R[s, :best_size[s]].tolist() for s in range(m)]
     return SearchOutcome(out, int(counters[IT]), stopped, time.perf_counter() - t0, int(counters[IMPROVED]))
+
+
+def ruin_recreate_starts(routes, dist: np.ndarray, depot, params: SearchParams, workers: int, *,
+                         deadline: float | None = None) -> SearchOutcome:
+    """:func:`ruin_recreate` from the same routes with PRNG seeds ``params.seed + k``,
+    ``k < params.starts``, on ``workers`` threads (the kernel releases the GIL: one core each;
+    the result does not depend on ``workers``); the best by (longest, total), the first on a tie. ``stopped_by`` is ``"budget"`` if any run's
+    was; ``iterations`` and ``improvements`` are summed."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from gridplan.routing.route_first import better, score
+
+    docks = route_docks(depot, len(routes))
+    if params.starts <= 1:
+        return ruin_recreate(routes, dist, docks, params, deadline=deadline)
+    runs = [dataclasses.replace(params, seed=params.seed + k) for k in range(params.starts)]
+    with ThreadPoolExecutor(max(1, min(workers, params.starts))) as pool:
+        outs = list(pool.map(lambda p: ruin_recreate(routes, dist, docks, p, deadline=deadline), runs))
+    best = outs[0]
+    for out in outs[1:]:
+        if better(score(out.routes, dist, docks), score(best.routes, dist, docks)):
+            best = out
+    stopped = "budget" if any(o.stopped_by == "budget" for o in outs) else "converged"
+    return best._replace(stopped_by=stopped, iterations=sum(o.iterations for o in outs),
+                         seconds=max(o.seconds for o in outs), improvements=sum(o.improvements for o in outs))

@@ -15,7 +15,7 @@ from gridplan.routing.local_search import minmax_local_search, nearest_points, r
 from gridplan.routing.params import RouteFirstParams, RoutingParams, SearchParams
 from gridplan.routing.result import MinMaxResult, RouteSet
 from gridplan.routing.route_first import better, finish as finish_routes, route_first_routes, score
-from gridplan.routing.search import ruin_recreate
+from gridplan.routing.search import ruin_recreate_starts
 from gridplan.routing.som_batch import cpu_workers, som_routes
 from gridplan.kernels.tsp import improve_route, minmax_lower_bound
 
@@ -237,12 +237,13 @@ class _Clock:
 
 
 def _search(improved_set: RouteSet, dist, docks, guards, params: RoutingParams, clock: _Clock):
-    """The anytime search (:func:`ruin_recreate`) from the best routes so far, kept when better
-    (longest, then total); returns the route set, ``stopped_by`` and the iterations run."""
+    """The anytime search from the best routes so far, one run a CPU core
+    (:func:`ruin_recreate_starts`), kept when better (longest, then total); returns the route
+    set, ``stopped_by`` and the iterations run."""
     if not params.search.enabled:
         return improved_set, "converged", 0
-    out = clock.timed("search", lambda: ruin_recreate(improved_set.routes, dist, docks, params.search,
-                                                      deadline=clock.deadline))
+    out = clock.timed("search", lambda: ruin_recreate_starts(improved_set.routes, dist, docks, params.search,
+                                                             cpu_workers(), deadline=clock.deadline))
     if sorted(g for r in out.routes for g in r) != guards:      # defensive: never lose a guard
         log.warning("solve_minmax: the search's routes do not visit every guard once: dropped")
         return improved_set, out.stopped_by, out.iterations
