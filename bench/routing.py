@@ -295,7 +295,7 @@ def main(argv=None):
                     help="issue 14's uniform random rows for these n (then only these)")
     ap.add_argument("--scaling-m", nargs="+", type=int, default=None,
                     help="robots per --scaling row (default 4 each, plus 2000 x 8 when 2000 is asked)")
-    ap.add_argument("--seeds", type=int, default=None, help="SOM seeds (default 64; 4 with --mils)")
+    ap.add_argument("--seeds", type=int, default=None, help="SOM seeds (default 64; 1 with --mils)")
     ap.add_argument("--time-limit", dest="time_limit_s", type=float, default=10.0,
                     help="RoutingParams.time_limit_s (default 10; 0: none)")
     ap.add_argument("--mils", action="store_true", help="MILS Set II (kroa200, lin318, nrw1379; m = 3, 5)")
@@ -315,7 +315,7 @@ def main(argv=None):
     if args.mils:
         print(f"machine: {platform.node()} {platform.machine()}, {os.cpu_count()} CPUs, "
               f"load average {os.getloadavg()[0]:.1f}")
-        mils(args.seeds or 4, routing)
+        mils(args.seeds or 1, routing)
         return
     args.seeds = args.seeds or 64
     if args.scaling or args.willow:
