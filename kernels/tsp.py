@@ -37,6 +37,7 @@ import numba as nb
 import numpy as np
 
 _JIT = dict(cache=True, nogil=True)
+BOUND_CHUNK = 5     # subgradient steps between two looks at the clock
 
 
 def neighbours(dist: np.ndarray, k: int) -> np.ndarray:
@@ -589,7 +590,7 @@ def _bound_at(D, G, depot, m, pi, deg, guards):
 
 
 @nb.njit(**_JIT)
-def _lower_bound(D, depot, m, ub, iters):
+def _guards_block(D, depot):
     N = D.shape[0]
     guards = np.empty(N - 1, np.int64)
     c = 0
@@ -602,43 +603,63 @@ def _lower_bound(D, depot, m, ub, iters):
     for i in range(n):
         for j in range(n):
             G[i, j] = D[guards[i], guards[j]]
-    pi = np.zeros(n)
-    deg = np.zeros(n, np.int64)
-    g_prev = np.zeros(n)
-    best = -np.inf
-    lam = 2.0
-    since = 0
-    for it in range(iters):
+    return guards, G
+
+
+@nb.njit(**_JIT)
+def _bound_steps(D, G, guards, depot, m, ub, pi, g_prev, deg, state, steps):
+    """``steps`` subgradient steps from ``state`` = (iteration, best, lam, since) and ``pi``,
+    ``g_prev`` (all updated in place, so steps may be cut into calls); returns True when the
+    ascent has ended (a zero subgradient or a vanished step)."""
+    n = guards.shape[0]
+    for _ in range(steps):
         val, k = _bound_at(D, G, depot, m, pi, deg, guards)
-        if it == 0 or val > best + 1e-12 * abs(best):
-            best = val
-            since = 0
+        if state[0] == 0 or val > state[1] + 1e-12 * abs(state[1]):
+            state[1] = val
+            state[3] = 0
         else:
-            since += 1
-            if since >= 10:
-                lam *= 0.5
-                since = 0
+            state[3] += 1
+            if state[3] >= 10:
+                state[2] *= 0.5
+                state[3] = 0
+        state[0] += 1
         norm = 0.0
         for i in range(n):
             g = (deg[i] - 2) / k
             g = 0.7 * g + 0.3 * g_prev[i]
             g_prev[i] = g
             norm += g * g
-        if norm == 0.0 or lam < 1e-5:
-            break
+        if norm == 0.0 or state[2] < 1e-5:
+            return True
         target = ub if ub > val else val * 1.01
-        step = lam * (target - val) / norm
+        step = state[2] * (target - val) / norm
         for i in range(n):
             pi[i] += step * g_prev[i]
-    return best
+    return False
 
 
 def minmax_lower_bound(dist: np.ndarray, depot: int, m: int, *, upper: float | None = None,
-                       iters: int = 300) -> float:
+                       iters: int = 300, deadline: float | None = None) -> float:
     """A lower bound on the longest of ``m`` closed routes from ``depot`` covering all points
-    (see the module text); ``upper``: a known longest route (the step target)."""
+    (see the module text); ``upper``: a known longest route (the step target). ``deadline``:
+    a ``time.perf_counter()`` value after which no further steps start (steps run in chunks of
+    ``BOUND_CHUNK``; the bound so far is valid)."""
+    import time
+
     D = np.ascontiguousarray(dist, np.float64)
     if D.shape[0] <= 1:
         return 0.0
     ub = float(upper) if upper is not None else -1.0
-    return float(_lower_bound(D, int(depot), int(m), ub, int(iters)))
+    guards, G = _guards_block(D, int(depot))
+    n = guards.shape[0]
+    pi, g_prev, deg = np.zeros(n), np.zeros(n), np.zeros(n, np.int64)
+    state = np.array([0.0, -np.inf, 2.0, 0.0])      # iteration, best, lam, since
+    left = int(iters)
+    while left > 0:
+        steps = min(left, BOUND_CHUNK if deadline is not None else left)
+        if _bound_steps(D, G, guards, int(depot), int(m), ub, pi, g_prev, deg, state, np.int64(steps)):
+            break
+        left -= steps
+        if deadline is not None and time.perf_counter() >= deadline:
+            break
+    return float(state[1])

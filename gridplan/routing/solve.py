@@ -45,12 +45,13 @@ def contract_docks(dist: np.ndarray, docks) -> tuple[np.ndarray, int]:
 
 
 def lower_bound(dist: np.ndarray, depot, m: int, *, upper: float | None = None,
-                iters: int | None = None) -> tuple[float, str]:
+                iters: int | None = None, deadline: float | None = None) -> tuple[float, str]:
     """``(bound, kind)``: the larger of twice the farthest point (``"farthest"``) and the
     Lagrangian forest bound (``"held_karp"``; :func:`gridplan.kernels.tsp.minmax_lower_bound`,
     valid on any matrix). ``iters`` defaults to ``clip(3e8 / n**2, 60, 300)`` subgradient steps
-    (the dense spanning tree costs ``n**2`` each). ``depot``: one point, or one dock per robot
-    (bounded on :func:`contract_docks`: each guard's distance from its nearest dock)."""
+    (the dense spanning tree costs ``n**2`` each), none begun after ``deadline`` (a
+    ``time.perf_counter()`` value). ``depot``: one point, or one dock per robot (bounded on
+    :func:`contract_docks`: each guard's distance from its nearest dock)."""
     dist, depot = _one_depot(dist, depot)
     n = dist.shape[0]
     far = _farthest_bound(dist, depot)
@@ -58,8 +59,14 @@ def lower_bound(dist: np.ndarray, depot, m: int, *, upper: float | None = None,
         return far, "farthest"
     if iters is None:
         iters = int(np.clip(3e8 / n**2, 60, 300))
-    hk = minmax_lower_bound(dist, depot, m, upper=upper, iters=iters)
+    hk = minmax_lower_bound(dist, depot, m, upper=upper, iters=iters, deadline=deadline)
     return (hk, "held_karp") if hk > far else (far, "farthest")
+
+
+def _bound(dist, depot, m: int, upper: float, deadline: float | None) -> tuple[float, str, bool]:
+    """:func:`lower_bound` by the deadline, and whether the deadline cut its steps short."""
+    bound, kind = lower_bound(dist, depot, m, upper=upper, deadline=deadline)
+    return bound, kind, deadline is not None and time.perf_counter() >= deadline
 
 
 def _one_depot(dist: np.ndarray, depot) -> tuple[np.ndarray, int]:
@@ -150,12 +157,13 @@ def solve_minmax(points, *, depot=0, m: int, seeds=1, distances=None,
     # searched; its step target is the best longest route so far
     bounding = ThreadPoolExecutor(1)
     try:
-        bound_job = bounding.submit(clock.timed, "bound", lambda: lower_bound(dist, depot, m,
-                                                                             upper=improved_set.longest))
+        bound_job = bounding.submit(clock.timed, "bound", lambda: _bound(dist, depot, m, improved_set.longest,
+                                                                        clock.deadline))
         improved_set, constructor, rf_longest = clock.timed("construct", lambda: _polish(
             improved, improved_set, dist, docks, depot, m, guards, nearest, params))
         improved_set, stopped_by, iterations = _search(improved_set, dist, docks, guards, params, clock)
-        bound, kind = bound_job.result()
+        bound, kind, bound_cut = bound_job.result()
+        stopped_by = "budget" if bound_cut else stopped_by
     finally:    # an exception in the polish leaves the bound's thread to end on its own
         bounding.shutdown(wait=False, cancel_futures=True)
     result = MinMaxResult(paper_set, improved_set, int(docks[0]), seeds, bound, "", kind, constructor, rf_longest,
