@@ -199,7 +199,9 @@ def _routing_lines(plan) -> list[str]:
         return []
     phases = ", ".join(f"{k[8:-2]} {v:.2f} s" for k, v in plan.timings_s.items() if _routing_phase(k))
     limit = "no limit" if r["time_limit_s"] is None else f"limit {r['time_limit_s']:g} s"
-    return [f"routing    search {r['stopped_by']} after {r['search_iterations']} iterations ({limit}): {phases}"]
+    search = (f"search {r['stopped_by']} after {r['search_iterations']} iterations"
+              if plan.params.get("search", {}).get("enabled", True) else "search off")
+    return [f"routing    {search} ({limit}): {phases}"]
 
 
 def _objective_lines(plan) -> list[str]:

@@ -118,3 +118,32 @@ def test_time_limit_from_a_config():
     assert PlanParams.from_dict({"time_limit_s": 2.5, "search": {"seed": 1}}).search.seed == 1
     with pytest.raises(ParamError, match="search"):
         PlanParams.from_dict({"search": {"max_string": 0}})
+
+
+def test_cli_time_limit_flag_reaches_the_plan_params():
+    from gridplan.cli import _plan_params, build_parser
+
+    args = build_parser().parse_args(["plan", "--time-limit", "2.5"])
+    assert _plan_params(args).time_limit_s == 2.5
+    with pytest.raises(ParamError, match="time_limit_s"):
+        _plan_params(build_parser().parse_args(["plan", "--time-limit", "0"]))
+
+
+def test_plan_json_says_how_routing_spent_its_time(tmp_path):
+    """A tiny plan: plan.json's routing section and routing_<phase>_s timings."""
+    import json
+
+    from gridplan.outputs import write_plan
+    from gridplan.plan import plan
+
+    import gridplan
+
+    free = np.zeros((42, 82), bool)                 # test_plan.py's two rooms and params
+    free[1:41, 1:40] = free[1:41, 42:81] = True
+    free[18:24, 40:42] = True
+    p = plan(gridplan.GridMap.from_array(free, resolution_m=0.1), PlanParams(range_m=2.0, robots=2, routings=2))
+    assert p.routing["stopped_by"] == "converged" and p.routing["time_limit_s"] == 10.0
+    write_plan(p, tmp_path, formats=("json",))
+    data = json.loads((tmp_path / "plan.json").read_text())
+    assert data["routing"] == p.routing
+    assert {"routing_som_s", "routing_search_s", "routing_bound_s"} <= set(data["timings_s"])
