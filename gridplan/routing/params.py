@@ -45,7 +45,10 @@ class RouteFirstParams:
     segments up to ``window`` points, PRNG ``seed``), split it optimally into ``m`` routes, and
     keep it when it beats the SOM's best (longest, then total). ``polish_seeds``: how many of
     the best SOM seeds (after the MinMax moves) also get the final Or-opt + MinMax rounds and
-    the tidy-up; ``tidy``: shorten the other routes without making the longest longer.
+    the tidy-up; ``tidy``: shorten the other routes without making the longest longer. With
+    the search (``SearchParams.enabled``) the routes go to it unpolished and the tour gets at
+    most 2 kicks per point (``gridplan.routing.solve.SEARCH_KICKS``; measured in
+    ``docs/decisions.md``).
     """
 
     enabled: bool = True

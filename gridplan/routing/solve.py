@@ -157,8 +157,8 @@ def solve_minmax(points, *, depot=0, m: int, seeds=1, distances=None,
     # searched; its step target is the best longest route so far
     bounding = ThreadPoolExecutor(1)
     try:
-        bound_job = bounding.submit(clock.timed, "bound", lambda: _bound(dist, depot, m, improved_set.longest,
-                                                                        clock.deadline))
+        upper = improved_set.longest          # read now: the polish rebinds improved_set
+        bound_job = bounding.submit(clock.timed, "bound", lambda: _bound(dist, depot, m, upper, clock.deadline))
         improved_set, constructor, rf_longest = clock.timed("construct", lambda: _polish(
             improved, improved_set, dist, docks, depot, m, guards, nearest, params))
         improved_set, stopped_by, iterations = _search(improved_set, dist, docks, guards, params, clock)
