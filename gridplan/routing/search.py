@@ -87,8 +87,8 @@ def ruin_recreate(routes, dist: np.ndarray, depot, params: SearchParams, *,
         done = search_chunk(R, size, lengths, best_R, best_size, best_lengths, D, docks, near, guards,
                             route_of, index, rng, counters, np.int64(chunk), np.int64(total),
                             np.int64(patience), params.t_start * edge, params.t_end * edge,
-                            params.total_weight, np.int64(params.max_routes),
-                            np.int64(params.max_string), params.blink, bool(params.two_opt), 1e-9)
+                            float(params.total_weight), np.int64(params.max_routes),
+                            np.int64(params.max_string), float(params.blink), bool(params.two_opt), 1e-9)
         now = time.perf_counter()
         if done < chunk:                         # patience, or the schedule's end
             break
