@@ -15,10 +15,12 @@ from __future__ import annotations
 
 import dataclasses
 import importlib
+import threading
+import time
 
 # the kernel modules holding ``@njit(cache=True)`` kernels (tests/test_numba_cache.py checks
 # that the list names every one of them)
-CACHED_MODULES = ("exact", "gridpath", "minmax_ls", "tsp", "two_opt", "visibility_numba")
+CACHED_MODULES = ("exact", "gridpath", "minmax_ls", "ruin_recreate", "tsp", "two_opt", "visibility_numba")
 FIRST_RUN_NOTE = "compiling the CPU kernels once after install (numba), about 30 s; later runs start at once"
 
 
@@ -60,6 +62,38 @@ def kernel_state() -> KernelState:
     kernels = cached_kernels()
     compiled = sum(1 for k in kernels if _has_compiled_signature(k))
     return KernelState(compiled, len(kernels))
+
+
+_compiling = {"active": 0, "since": 0.0, "seconds": 0.0, "listening": False}
+_compile_lock = threading.Lock()
+
+
+def compile_seconds() -> float:
+    """Wall seconds this process has spent compiling (or loading from the cache) numba kernels
+    since the first call, any thread; overlapping compilations count once. Like JAX's
+    (``gridplan.compile_cache.compile_seconds``), a time budget leaves them out."""
+    with _compile_lock:
+        if not _compiling["listening"]:
+            from numba.core import event
+
+            event.register("numba:compile", type("CompileClock", (event.Listener,), {
+                "on_start": lambda self, ev: _compile_event(True), "on_end": lambda self, ev: _compile_event(False)})())
+            _compiling["listening"] = True
+        running = time.perf_counter() - _compiling["since"] if _compiling["active"] else 0.0
+        return _compiling["seconds"] + running
+
+
+def _compile_event(start: bool) -> None:
+    """numba's ``numba:compile`` events (nested for callees, any thread) as one wall clock."""
+    with _compile_lock:
+        if start:
+            if _compiling["active"] == 0:
+                _compiling["since"] = time.perf_counter()
+            _compiling["active"] += 1
+        elif _compiling["active"]:
+            _compiling["active"] -= 1
+            if _compiling["active"] == 0:
+                _compiling["seconds"] += time.perf_counter() - _compiling["since"]
 
 
 def _has_compiled_signature(dispatcher) -> bool:

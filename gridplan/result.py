@@ -86,6 +86,7 @@ class Plan:
     zones: dict | None = None               # plan.json ``zones`` (gridplan.zones.zones_summary), None without
     # what the plan likely leaves out that the user expects covered, each with what to do (gridplan.alerts)
     warnings: tuple[str, ...] = ()
+    routing: dict = dataclasses.field(default_factory=dict)   # time_limit_s, stopped_by, search_iterations
 
     @property
     def longest_m(self) -> float:
@@ -166,6 +167,7 @@ class Plan:
             warnings=tuple(data.get("warnings", ())),
             version=data["version"],
             zones=data.get("zones"),
+            routing=data.get("routing", {}),
         )
 
     def plot(self, ax=None):
