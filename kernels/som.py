@@ -107,6 +107,14 @@ def make_problem(xy, dist, *, depot, stop_distance=None, stop_fraction: float = 
     sequence of ``m``; the docks are no guards). ``pad_to``: pad to this many guards (at least
     the real count) so that problems of different sizes share one compiled kernel.
     """
+    host = host_problem(xy, dist, depot=depot, stop_distance=stop_distance,
+                        stop_fraction=stop_fraction, pad_to=pad_to)
+    return SOMProblem(*(jnp.asarray(a) for a in host))
+
+
+def host_problem(xy, dist, *, depot, stop_distance=None, stop_fraction: float = 1e-3,
+                 pad_to: int | None = None) -> SOMProblem:
+    """:func:`make_problem` as NumPy arrays (what the CPU kernel, ``kernels/som_numba.py``, reads)."""
     xy = np.asarray(xy, np.float64)
     if dist is None:
         dist = np.linalg.norm(xy[:, None, :] - xy[None, :, :], axis=-1)
@@ -132,8 +140,8 @@ def make_problem(xy, dist, *, depot, stop_distance=None, stop_fraction: float = 
     guards[:n] = np.flatnonzero(~is_dock)
     scale = max(float(np.float32(dist_p[docks].max())), 1e-12)
     stop = stop_fraction * np.float32(scale) if stop_distance is None else stop_distance
-    return SOMProblem(jnp.asarray(xy_p), jnp.asarray(dist_p), jnp.asarray(guards), jnp.int32(depot),
-                      jnp.asarray(docks), jnp.float32(scale), jnp.float32(stop), jnp.int32(n))
+    return SOMProblem(xy_p, dist_p, guards, np.int32(depot), docks, np.float32(scale),
+                      np.float32(stop), np.int32(n))
 
 
 # --- the Euclidean space: neurons are points, one array per coordinate (fast under vmap) ------
@@ -405,3 +413,22 @@ def som_winners(key: jax.Array, prob: SOMProblem, *, m: int, params: SOMParams, 
     state = _State(neurons, length, gain0, key, jnp.int32(0), zeros, zeros, jnp.bool_(False))
     state = jax.lax.while_loop(lambda s: (s.epoch < params.max_epochs) & ~s.converged, epoch, state)
     return SOMOutput(state.winner, state.epoch, state.converged)
+
+
+class InitDraws(NamedTuple):
+    """The random numbers of :func:`som_winners`'s starting rings for one key, for the CPU kernel
+    (``kernels/som_numba.py``), which draws the epochs' orders itself."""
+
+    theta0: jax.Array    # () float32: the Euclidean rings' first direction
+    offset: jax.Array    # () int32: graph mode, one depot: the first target in angular order
+    offsets: jax.Array   # (m,) int32: graph mode, one dock per ring: each ring's first target
+
+
+def init_draws(key: jax.Array, n_guards, *, m: int) -> InitDraws:
+    """The draws of :meth:`_Euclidean.init` / :meth:`_Graph.init` from ``k_init`` of ``key``
+    (``n_guards`` may be traced: one compilation per ``m``)."""
+    k_init, _ = jax.random.split(key)
+    n = jnp.asarray(n_guards, jnp.int32)
+    return InitDraws(jax.random.uniform(k_init, (), maxval=2 * jnp.pi),
+                     jax.random.randint(k_init, (), 0, n),
+                     jax.random.randint(k_init, (m, 1), 0, n)[:, 0])

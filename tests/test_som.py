@@ -67,9 +67,9 @@ def test_parallel_slices_equal_one_batch():
 def test_som_second_call_does_not_recompile():
     """New seeds with the same shapes reuse the compiled SOM."""
     xy, _ = _instance(20, seed=4)
-    som_routes(xy, None, depot=0, m=3, seeds=[0, 1, 2, 3])
+    som_routes(xy, None, depot=0, m=3, seeds=[0, 1, 2, 3], backend="jax")
     compiled = som_batch._cache_size()
-    som_routes(xy + 1.0, None, depot=0, m=3, seeds=[7, 8, 9, 10])
+    som_routes(xy + 1.0, None, depot=0, m=3, seeds=[7, 8, 9, 10], backend="jax")
     assert som_batch._cache_size() == compiled
 
 
@@ -121,9 +121,9 @@ def test_guard_counts_of_one_bucket_share_one_compilation():
     """Two guard counts in the same bucket compile once and give valid routes."""
     assert bucket_size(20) == bucket_size(27) == 32
     rng = np.random.default_rng(8)
-    som_routes(rng.random((21, 2)), None, depot=0, m=3, seeds=[0, 1, 2, 3])
+    som_routes(rng.random((21, 2)), None, depot=0, m=3, seeds=[0, 1, 2, 3], backend="jax")
     compiled = som_batch._cache_size()
-    routes = som_routes(rng.random((28, 2)), None, depot=0, m=3, seeds=[4, 5, 6, 7])
+    routes = som_routes(rng.random((28, 2)), None, depot=0, m=3, seeds=[4, 5, 6, 7], backend="jax")
     assert som_batch._cache_size() == compiled
     for seed_routes in routes:
         assert sorted(g for r in seed_routes for g in r) == list(range(1, 28))

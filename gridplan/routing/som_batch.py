@@ -1,5 +1,8 @@
 """Run the SOM kernel for many seeds in one jitted, vmapped call and read the routes out.
 
+On the CPU the numba kernel (``kernels/som_numba.py``, the same runs) takes the seeds instead
+(:func:`som_backend`); the rest of this docstring is the JAX path's.
+
 ``jax.jit`` is applied once here (the kernel knows nothing of it); a second call with new seeds
 and the same shapes reuses the compiled code. Problems are padded to a few bucket sizes
 (:func:`bucket_size`), so that guard counts of one bucket share one compilation; the padded
@@ -23,7 +26,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from gridplan.kernels.som import SOMParams, make_problem, som_winners
+from gridplan.kernels import som_numba
+from gridplan.kernels.som import SOMParams, host_problem, init_draws, make_problem, som_winners
 
 BUCKET_STEP_MIN = 32
 
@@ -77,21 +81,57 @@ def som_batch_parallel(keys, prob, *, m: int, params: SOMParams, mode: str,
     return jax.tree.map(lambda *z: jnp.concatenate(z)[:S], *outs)
 
 
+_init_draws = jax.jit(lambda keys, n, m: jax.vmap(lambda k: init_draws(k, n, m=m))(keys),
+                      static_argnames="m")
+
+
+def som_backend() -> str:
+    """The SOM kernel :func:`som_routes` runs by default: ``"jax"`` (``kernels/som.py``) when JAX
+    has an accelerator, ``"numba"`` (``kernels/som_numba.py``, the same runs) on the CPU."""
+    return "jax" if jax.default_backend() != "cpu" else "numba"
+
+
+def som_numba_parallel(keys, prob, *, m: int, params: SOMParams, mode: str,
+                       workers: int | None = None):
+    """``kernels/som_numba.py`` for each key, one slice of keys per CPU core (threads; the
+    kernel releases the GIL); ``prob`` unpadded (:func:`host_problem`). Returns ``winner (S, n)``
+    (flat ``ring * M + slot``), ``epochs (S,)``, ``converged (S,)``."""
+    draws = [np.asarray(a) for a in _init_draws(keys, int(prob.n_guards), m=m)]
+    key_data = np.asarray(jax.random.key_data(keys), np.uint32)
+    S = len(key_data)
+    workers = min(workers or cpu_workers(), S)
+    size = -(-S // workers)
+    run = lambda sl: som_numba.som_seeds(prob, key_data[sl], [a[sl] for a in draws], m=m,
+                                         mode=mode, params=params)
+    with ThreadPoolExecutor(workers) as pool:
+        outs = list(pool.map(run, [slice(i, i + size) for i in range(0, S, size)]))
+    return tuple(np.concatenate(z) for z in zip(*outs))
+
+
 def som_routes(xy, dist, *, depot, m: int, seeds, params: SOMParams = SOMParams(),
-               mode: str | None = None, pad: bool = True) -> list[list[list[int]]]:
+               mode: str | None = None, pad: bool = True,
+               backend: str | None = None) -> list[list[list[int]]]:
     """SOM routes for each seed: ``[seed][robot] -> point indices`` (docks excluded).
 
     ``dist=None`` runs the Euclidean SOM on ``xy``; with a matrix, ``mode`` defaults to
     ``"graph"`` (neurons on shortest paths). ``depot``: one point, or one dock per robot
-    (ring ``r`` closed at ``depot[r]``). ``pad``: pad to :func:`bucket_size` guards.
+    (ring ``r`` closed at ``depot[r]``). ``pad``: pad to :func:`bucket_size` guards (JAX only).
+    ``backend``: ``"jax"`` or ``"numba"``; ``None``: :func:`som_backend`.
     """
     mode = mode or ("euclidean" if dist is None else "graph")
+    backend = backend or som_backend()
     n = len(xy) - len(set(np.atleast_1d(depot).tolist()))
-    prob = make_problem(xy, dist, depot=depot, stop_distance=params.stop_distance,
-                        stop_fraction=params.stop_fraction, pad_to=bucket_size(n) if pad else None)
     keys = jax.vmap(jax.random.key)(jnp.asarray(seeds, jnp.uint32))
-    out = som_batch_parallel(keys, prob, m=m, params=params, mode=mode)
-    winner = np.asarray(out.winner)[:, :n]
+    problem = dict(depot=depot, stop_distance=params.stop_distance, stop_fraction=params.stop_fraction)
+    if backend == "numba":
+        prob = host_problem(xy, dist, **problem)
+        winner = som_numba_parallel(keys, prob, m=m, params=params, mode=mode)[0]
+    elif backend == "jax":
+        prob = make_problem(xy, dist, **problem, pad_to=bucket_size(n) if pad else None)
+        winner = np.asarray(som_batch_parallel(keys, prob, m=m, params=params, mode=mode).winner)
+    else:
+        raise ValueError(f"backend={backend!r}: 'jax' or 'numba'")
+    winner = winner[:, :n]
     guards = np.asarray(prob.guards)[:n]
     M_pad = params.neurons_per_ring(len(prob.guards), m)
     routes = []
