@@ -41,6 +41,7 @@ _M32 = np.uint64(0xFFFFFFFF)
 _PARITY = np.uint64(0x1BD11BDA)
 _ROTATIONS = np.array([13, 15, 26, 6, 17, 29, 16, 24], np.uint64)
 _F32_INF = np.float32(np.inf)
+_INF_BITS = np.int32(0x7F800000)     # float32 inf as int32 bits
 
 
 # --- JAX's threefry2x32 PRNG (jax/_src/random/threefry2x32.py), uint32 words in uint64 ----------
@@ -139,7 +140,7 @@ def _link(graph, fx, fy, ia, ib, ends, r, k):
     return np.sqrt(dx * dx + dy * dy)
 
 
-@nb.njit(**_JIT)
+@nb.njit(cache=True, nogil=True, fastmath={"contract", "reassoc"})
 def _ring_length(graph, fx, fy, ia, ib, link, r, M, xy, dist, dock):
     """Ring ``r``'s length dock -> slots 0..M-1 -> dock (links summed in float64)."""
     inner = 0.0
@@ -148,6 +149,69 @@ def _ring_length(graph, fx, fy, ia, ib, link, r, M, xy, dist, dock):
     ends = (_to_dock(graph, fx, fy, ia, ib, r, 0, xy, dist, dock)
             + _to_dock(graph, fx, fy, ia, ib, r, M - 1, xy, dist, dock))
     return np.float32(inner) + ends
+
+
+_SCAN = dict(cache=True, nogil=True, fastmath={"contract", "nnan", "nsz"})   # exact here
+
+
+@nb.njit(**_JIT)
+def _min_bits(scores):
+    """The smallest of non-negative float32 ``scores`` as its int32 bit pattern (which orders
+    non-negative floats, inf included, as the floats): an integer min, which LLVM vectorises
+    (a float min reduction it does not)."""
+    bits = scores.view(np.int32)
+    low = bits[0]
+    for j in range(1, bits.shape[0]):
+        low = bits[j] if bits[j] < low else low
+    return low
+
+
+@nb.njit(**_SCAN)
+def _point_scores(px, py, x, y, penalty, w, out):
+    """``out = w * |(px, py) - neuron| + penalty`` over one ring's neurons; returns the minimum
+    (:func:`_min_bits`)."""
+    for j in range(out.shape[0]):
+        dx, dy = px - x[j], py - y[j]
+        out[j] = w * np.sqrt(dx * dx + dy * dy) + penalty[j]
+    return _min_bits(out)
+
+
+@nb.njit(**_SCAN)
+def _graph_scores(row_x, a, b, t, length, penalty, w, out):
+    """:func:`_point_scores` of graph neurons (the point's distance row ``row_x``)."""
+    one = np.float32(1)
+    for j in range(out.shape[0]):
+        d = min(t[j] * length[j] + row_x[a[j]], (one - t[j]) * length[j] + row_x[b[j]])
+        out[j] = w * d + penalty[j]
+    return _min_bits(out)
+
+
+@nb.njit(**_JIT)
+def _move_points(x, y, px, py, frac_window, k0):
+    """Euclidean move: slot ``k0 + e`` (mod the ring) by ``frac_window[e]`` of the way to
+    ``(px, py)``, as two contiguous (vectorised) stretches."""
+    M, W = x.shape[0], frac_window.shape[0]
+    hi = min(k0 + W, M)
+    for k in range(k0, hi):
+        f = frac_window[k - k0]
+        x[k] += f * (px - x[k])
+        y[k] += f * (py - y[k])
+    for k in range(k0 + W - hi):
+        f = frac_window[hi - k0 + k]
+        x[k] += f * (px - x[k])
+        y[k] += f * (py - y[k])
+
+
+@nb.njit(cache=True, nogil=True, fastmath={"contract", "reassoc"})
+def _point_ring_length(x, y, dock_x, dock_y):
+    """Euclidean ring length dock -> slots -> dock, every link recomputed (one vectorised pass:
+    cheaper than tracking the moved window's links)."""
+    inner = 0.0
+    for k in range(x.shape[0] - 1):
+        dx, dy = x[k + 1] - x[k], y[k + 1] - y[k]
+        inner += np.sqrt(dx * dx + dy * dy)
+    fx, fy, lx, ly = dock_x - x[0], dock_y - y[0], dock_x - x[-1], dock_y - y[-1]
+    return np.float32(inner) + (np.sqrt(fx * fx + fy * fy) + np.sqrt(lx * lx + ly * ly))
 
 
 # --- the kernel -------------------------------------------------------------------------------------
@@ -205,11 +269,13 @@ def _one_seed(graph, xy, dist, guards, docks, by_angle, k0, k1, theta0, offset, 
     window = 2 * reach + 1
     old_a = np.zeros(window, np.int32)
     frac = np.zeros(reach + 1, np.float32)
+    frac_window = np.zeros(window, np.float32)       # slot j - reach + e moves by frac_window[e]
     words = np.zeros(n, np.uint32)
     ring_words = np.zeros(m, np.uint32)
     ring_order = np.zeros(m, np.int64)
     weight = np.zeros(m, np.float32)
-    inhibited = np.zeros((m, M), np.bool_)
+    penalty = np.zeros((m, M), np.float32)     # inf: inhibited this epoch
+    score = np.zeros((m, M), np.float32)
     sequence = np.zeros(n, np.int32)
     gain = f32(gain0)
     key0, key1 = _split(k0, k1, 1)                       # k_init, key = split(key)
@@ -221,9 +287,11 @@ def _one_seed(graph, xy, dist, guards, docks, by_angle, k0, k1, theta0, offset, 
         _bits(kg0, kg1, words)
         order = np.argsort(words, kind="mergesort")
         _permutation(kr0, kr1, ring_words, ring_order)
-        inhibited[:] = False
+        penalty[:] = 0
         for d in range(reach + 1):
             frac[d] = f32(mu) * np.exp(f32(-(d * d)) / (gain * gain))
+        for e in range(window):
+            frac_window[e] = frac[abs(e - reach)]
         for i in range(n):
             x = guards[order[i]]
             row_x = dist[x]
@@ -235,29 +303,33 @@ def _one_seed(graph, xy, dist, guards, docks, by_angle, k0, k1, theta0, offset, 
             for r in range(m):
                 weight[r] = (length[r] / mean) ** f32(power)
             # the winner: lowest score, ties to the first ring of ring_order, then the lowest slot
-            best, br, bj = _F32_INF, 0, 0
+            best, br = _INF_BITS, 0
             for rank in range(m):
                 r = ring_order[rank]
-                w = weight[r]
-                for j in range(M):
-                    if graph:
-                        d = _graph_dist(row_x, ia[r, j], ib[r, j], fx[r, j], fy[r, j])
-                    else:
-                        dx, dy = px - fx[r, j], py - fy[r, j]
-                        d = np.sqrt(dx * dx + dy * dy)
-                    s = w * d
-                    if s < best and not inhibited[r, j]:
-                        best, br, bj = s, r, j
-            r, j = br, bj
+                if graph:
+                    low = _graph_scores(row_x, ia[r], ib[r], fx[r], fy[r], penalty[r], weight[r],
+                                        score[r])
+                else:
+                    low = _point_scores(px, py, fx[r], fy[r], penalty[r], weight[r], score[r])
+                if low < best:
+                    best, br = low, r
+            r, j = br, 0
+            bits = score[r].view(np.int32)
+            while bits[j] != best:
+                j += 1
             # the move: slots j - reach .. j + reach of ring r (no wrap onto itself)
+            k0 = (j - reach) % M
+            dock = docks[0] if docks.shape[0] == 1 else docks[r]
+            if not graph:
+                _move_points(fx[r], fy[r], px, py, frac_window, k0)
+                length[r] = _point_ring_length(fx[r], fy[r], xy[dock, 0], xy[dock, 1])
+                penalty[r, j] = _F32_INF
+                sequence[i] = r * M + j
+                continue
             for e in range(window):
-                k = (j - reach + e) % M
-                f = frac[abs(e - reach)]
+                k = k0 + e if k0 + e < M else k0 + e - M
+                f = frac_window[e]
                 old_a[e] = ia[r, k]
-                if not graph:
-                    fx[r, k] += f * (px - fx[r, k])
-                    fy[r, k] += f * (py - fy[r, k])
-                    continue
                 a, b, t, ln = ia[r, k], ib[r, k], fx[r, k], fy[r, k]
                 d_ax, d_bx = row_x[a], row_x[b]
                 da, db = t * ln + d_ax, (f32(1) - t) * ln + d_bx
@@ -277,10 +349,11 @@ def _one_seed(graph, xy, dist, guards, docks, by_angle, k0, k1, theta0, offset, 
             # all of them when the window is the whole ring)
             whole = window == M
             for e in range(0 if whole else -1, window):
-                k = (j - reach + e) % M
+                k = k0 + e if k0 + e < M else k0 + e - M
+                k = k + M if k < 0 else k
                 if k == M - 1:
                     continue
-                if graph:
+                if True:
                     # old first end points of neurons k and k + 1 (outside the window: unchanged)
                     eq = e + 1 if e + 1 < window else (0 if whole else -1)
                     opa = old_a[e] if e >= 0 else ia[r, k]
@@ -292,9 +365,8 @@ def _one_seed(graph, xy, dist, guards, docks, by_angle, k0, k1, theta0, offset, 
                     ends[r, k, 2] = _relinked(pb, qa, opa, oqa, aa, ab, ba, bb, row_x, x)
                     ends[r, k, 3] = _relinked(pb, qb, opa, oqa, aa, ab, ba, bb, row_x, x)
                 link[r, k] = _link(graph, fx, fy, ia, ib, ends, r, k)
-            length[r] = _ring_length(graph, fx, fy, ia, ib, link, r, M, xy, dist,
-                                     docks[0] if docks.shape[0] == 1 else docks[r])
-            inhibited[r, j] = True
+            length[r] = _ring_length(graph, fx, fy, ia, ib, link, r, M, xy, dist, dock)
+            penalty[r, j] = _F32_INF
             sequence[i] = r * M + j
         gap = f32(0)
         for i in range(n):
