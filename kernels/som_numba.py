@@ -268,6 +268,7 @@ def _one_seed(graph, xy, dist, guards, docks, by_angle, k0, k1, theta0, offset, 
                                  docks[0] if docks.shape[0] == 1 else docks[r])
     window = 2 * reach + 1
     old_a = np.zeros(window, np.int32)
+    jumped = np.zeros(window, np.bool_)               # the move changed the neuron's path
     frac = np.zeros(reach + 1, np.float32)
     frac_window = np.zeros(window, np.float32)       # slot j - reach + e moves by frac_window[e]
     words = np.zeros(n, np.uint32)
@@ -330,6 +331,7 @@ def _one_seed(graph, xy, dist, guards, docks, by_angle, k0, k1, theta0, offset, 
                 k = k0 + e if k0 + e < M else k0 + e - M
                 f = frac_window[e]
                 old_a[e] = ia[r, k]
+                jumped[e] = False
                 a, b, t, ln = ia[r, k], ib[r, k], fx[r, k], fy[r, k]
                 d_ax, d_bx = row_x[a], row_x[b]
                 da, db = t * ln + d_ax, (f32(1) - t) * ln + d_bx
@@ -343,6 +345,7 @@ def _one_seed(graph, xy, dist, guards, docks, by_angle, k0, k1, theta0, offset, 
                     d_end = d_ax if via_a else d_bx
                     safe = d_end if d_end > 0 else f32(1)
                     ia[r, k], ib[r, k] = a if via_a else b, x
+                    jumped[e] = True
                     fx[r, k] = min(max((step - off) / safe, f32(0)), f32(1))
                     fy[r, k] = d_end
             # the links that touch a moved neuron (window - 1 inside it, one on each side, or
@@ -353,9 +356,10 @@ def _one_seed(graph, xy, dist, guards, docks, by_angle, k0, k1, theta0, offset, 
                 k = k + M if k < 0 else k
                 if k == M - 1:
                     continue
-                if True:
-                    # old first end points of neurons k and k + 1 (outside the window: unchanged)
-                    eq = e + 1 if e + 1 < window else (0 if whole else -1)
+                eq = e + 1 if e + 1 < window else (0 if whole else -1)
+                if (e >= 0 and jumped[e]) or (eq >= 0 and jumped[eq]):
+                    # an end point changed: old first end points of neurons k and k + 1
+                    # (outside the window: unchanged)
                     opa = old_a[e] if e >= 0 else ia[r, k]
                     oqa = old_a[eq] if eq >= 0 else ia[r, k + 1]
                     aa, ab, ba, bb = ends[r, k, 0], ends[r, k, 1], ends[r, k, 2], ends[r, k, 3]
