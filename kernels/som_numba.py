@@ -10,7 +10,10 @@ drawn here with JAX's own threefry2x32 (``jax.random.split`` / ``bits`` / ``perm
 presents the guards in the JAX kernel's order; the starting rings' few draws
 (:func:`gridplan.kernels.som.init_draws`) come from JAX. The winners are the JAX kernel's
 where float rounding (XLA's sums and transcendental functions against LLVM's) breaks no
-near-tie; over whole runs that chaos leaves the same distribution of route lengths.
+near-tie; over whole runs that chaos leaves the same distribution of route lengths. XLA-CPU
+fuses ``a * b + c`` into FMAs, so this kernel lets LLVM contract them too (``_JIT``): without
+that the runs part in the first epoch (the starting neurons all lie ``radius`` from the
+depot, a tie only the rounding breaks).
 
 Why numba on a CPU: XLA runs a vmapped presentation as ~140 small ops (~22 us per seed and
 presentation on willow 945); here a presentation is one pass over the ``m x M`` neurons for the
