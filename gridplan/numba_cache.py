@@ -20,7 +20,8 @@ import time
 
 # the kernel modules holding ``@njit(cache=True)`` kernels (tests/test_numba_cache.py checks
 # that the list names every one of them)
-CACHED_MODULES = ("exact", "gridpath", "minmax_ls", "ruin_recreate", "tsp", "two_opt", "visibility_numba")
+CACHED_MODULES = ("exact", "gridpath", "minmax_ls", "ruin_recreate", "som_numba", "tsp", "two_opt",
+                  "visibility_numba")
 FIRST_RUN_NOTE = "compiling the CPU kernels once after install (numba), about 30 s; later runs start at once"
 
 
