@@ -56,7 +56,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     p = sub.add_parser("plan", help="place sensing locations and plan MinMax routes")
-    p.add_argument("map", nargs="?", help="ROS map YAML, image or Moving AI grid (default: the project's map A)")
+    p.add_argument("map", nargs="?", help="ROS map YAML, image or Moving AI grid (default: the project's map A), or a "
+                                          "building file (YAML with floors:, needs --speed)")
     p.add_argument("--range", dest="range_m", type=_number, help="sensing range in metres (default 3)")
     p.add_argument("--robots", type=_integer, help="number of robots (default 3)")
     p.add_argument("--start", dest="start_xy", type=_number_pair, action="append",
@@ -132,6 +133,12 @@ def _out_dir(args, map_path) -> Path:
         return Path(args.out)
     name = Path(map_path).stem if map_path else "A"
     return Path("gridplan-out") / name
+
+
+def _is_building_file(path) -> bool:
+    from gridplan.building import is_building_file
+
+    return is_building_file(path)
 
 
 def _plan_params(args):
@@ -221,6 +228,10 @@ def _cmd_plan(args) -> int:
     if unknown:
         raise GridplanError(f"unknown output format {unknown[0]!r}; known: {', '.join(FORMATS)}")
     out = _out_dir(args, args.map)
+    if args.map is not None and _is_building_file(args.map):
+        from gridplan.building_cli import plan_building_command
+
+        return plan_building_command(args, params, formats, out)
     # the map is read before the planner (and JAX) is imported: a bad file is answered at once
     grid = load_map(default_map_path() if args.map is None else Path(args.map),
                     resolution_m=params.map.resolution_m, free_threshold=params.map.free_threshold)

@@ -274,3 +274,61 @@ def _is_number(value) -> bool:
 def _positive(value, name) -> None:
     if not _is_number(value) or value <= 0:
         raise ParamError(f"{name} must be a finite number > 0, got {value!r}")
+
+
+@dataclasses.dataclass(frozen=True)
+class BuildingSpec:
+    """A generated building: ``floors`` floors of one footprint (``floor``'s size and stripes),
+    each with its own rooms (its own seed; ``room_widths_m[k]`` overrides floor ``k``'s room
+    widths), and two lifts and one staircase at the same (x, y) on every floor, in the first
+    corridor: the lifts at 10 % and 90 % of the width, the stairs at half of it.
+    ``lift_time_s`` / ``stairs_time_s``: seconds per floor travelled."""
+
+    floor: OfficeSpec = OfficeSpec(width_m=30.0, height_m=16.0, layout="RCR", n_cross_corridors=0)
+    floors: int = 3
+    room_widths_m: tuple[tuple[float, float], ...] | None = None
+    lift_time_s: float = 15.0
+    stairs_time_s: float = 40.0
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class GeneratedBuilding:
+    """``grids[k]``: floor ``k``'s map; ``connectors``: ``(name, kind, time_s, (x, y))``, the
+    same (x, y) on every floor."""
+
+    grids: tuple[GridMap, ...]
+    connectors: tuple[tuple[str, str, float, tuple[float, float]], ...]
+
+
+def generate_building(spec: BuildingSpec = BuildingSpec(), *, seed: int = 0) -> GeneratedBuilding:
+    """Seeded floors of one footprint with different interiors, and their connectors.
+
+    >>> b = generate_building(BuildingSpec(floors=2), seed=1)
+    >>> [g.shape for g in b.grids], [c[0] for c in b.connectors]
+    ([(320, 600), (320, 600)], ['lift1', 'lift2', 'stairs'])
+    """
+    if isinstance(spec.floors, bool) or not isinstance(spec.floors, Integral) or spec.floors < 1:
+        raise ParamError(f"floors must be an integer >= 1, got {spec.floors!r}")
+    widths = spec.room_widths_m or (spec.floor.room_width_m,) * spec.floors
+    if len(widths) != spec.floors:
+        raise ParamError(f"room_widths_m: {len(widths)} entries for {spec.floors} floors")
+    seeds = np.random.default_rng(seed).integers(0, 2**31 - 1, size=spec.floors)
+    grids = tuple(generate_office(dataclasses.replace(spec.floor, room_width_m=tuple(w)), seed=int(s))
+                  for w, s in zip(widths, seeds))
+    corridors = [i for i, s in enumerate(spec.floor.stripes()) if s.kind == "corridor"]
+    if not corridors:
+        raise ParamError(f"layout {spec.floor.layout!r} has no corridor for the lifts and stairs")
+    plan = _Plan(spec.floor, np.random.default_rng(0))
+    r0, r1 = plan.rows[corridors[0]]
+    res = spec.floor.resolution_m
+    y = (plan.height_px - (r0 + r1) / 2) * res
+    width = plan.width_px * res
+    connectors = (("lift1", "lift", float(spec.lift_time_s), (round(0.1 * width, 3), round(y, 3))),
+                  ("lift2", "lift", float(spec.lift_time_s), (round(0.9 * width, 3), round(y, 3))),
+                  ("stairs", "stairs", float(spec.stairs_time_s), (round(0.5 * width, 3), round(y, 3))))
+    for grid in grids:
+        for _, _, _, xy in connectors:
+            r, c = grid.world_to_cell(np.asarray(xy))
+            if not grid.free[r, c]:
+                raise ParamError(f"connector at {xy} falls in a wall of a generated floor")
+    return GeneratedBuilding(grids, connectors)
