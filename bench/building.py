@@ -32,8 +32,9 @@ from gridplan.routing.params import RoutingParams
 
 FLOOR = OfficeSpec(width_m=40.0, height_m=20.0, layout="RCR", n_cross_corridors=0, resolution_m=0.1)
 BUILDINGS = {
-    # floor 0 small rooms (about twice the guards of the others), floors 1, 2 large rooms
-    "unbalanced": BuildingSpec(floor=FLOOR, floors=3, room_widths_m=((3.0, 4.0), (12.0, 16.0), (12.0, 16.0))),
+    # floor 0 small rooms (about twice the guards of the others), floors 1, 2 open halls
+    "unbalanced": BuildingSpec(floor=FLOOR, floors=3, interiors=({"room_width_m": (2.0, 2.6)}, {"layout": "OCO"},
+                                                                 {"layout": "OCO"})),
     "balanced": BuildingSpec(floor=FLOOR, floors=3),
 }
 PARAMS = PlanParams(range_m=4.0, robots=6, routings=8, speed_mps=0.5, dwell_s=5.0)

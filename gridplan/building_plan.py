@@ -31,6 +31,7 @@ import time
 import numpy as np
 
 from gridplan.building import Building, cell_of, check_building, load_building, robot_starts
+from gridplan.building_split import split_by_floor
 from gridplan.compile_cache import compile_seconds, enable_default
 from gridplan.errors import MapError, ParamError
 from gridplan.maps import GridMap, load_map
@@ -290,6 +291,10 @@ class _Graph:
         np.fill_diagonal(t, 0.0)
         return t
 
+    def costs_of(self, routes, docks) -> np.ndarray:
+        """Each closed route's cost in ``costs`` (seconds)."""
+        return np.array([sum(self.costs[a, b] for a, b in zip([d, *r], [*r, d])) for d, r in zip(docks, routes)])
+
     def way(self, p: int, q: int) -> list[tuple]:
         """Steps of a shortest way from point ``p`` to ``q``: ``("walk", floor, local_a, local_b)``
         and ``("ride", connector, floor_from, floor_to)``."""
@@ -392,23 +397,29 @@ def plan_building(building, params: PlanParams | None = None) -> BuildingPlan:
         depot = 0 if graph.n_docks == 1 else graph.robot_dock
         result = solve_minmax(graph.points_xy, depot=depot, m=params.robots, seeds=routing_seeds,
                               distances=graph.costs, params=routing)
+        routes, docks, source = result.routes, result.docks, f"joint ({result.constructor})"
+        split = (split_by_floor(graph.costs, graph.points_xy, graph.point_floor, m=params.robots,
+                                seeds=routing_seeds[:1], params=routing) if graph.n_docks == 1 else None)
+        if split is not None and split.longest < result.longest - 1e-9:
+            per_floor = ", ".join(f"{b.names[f]} {k}" for f, k in split.robots_per_floor.items())
+            routes, docks, source = split.routes, (0,) * params.robots, f"split by floor ({per_floor})"
+        longest = float(graph.costs_of(routes, docks).max())
         timings["routing_s"] += time.perf_counter() - t0
         runs.append({"placement_seed": p_seed, "guards": [p.placement.n_guards for p in placed],
-                     "longest_s": round(float(result.longest), 4)})
-        if best is None or result.longest < best[2].longest - 1e-9:
-            best = (p_seed, graph, result)
-    p_seed, graph, result = best
+                     "longest_s": round(longest, 4), "joint_longest_s": round(float(result.longest), 4),
+                     "split_longest_s": None if split is None else round(split.longest, 4), "routes_from": source})
+        if best is None or longest < best[0] - 1e-9:
+            best = (longest, p_seed, graph, result, routes, docks, source)
+    longest, p_seed, graph, result, routes, docks, source = best
     t0 = time.perf_counter()
-    robots = tuple(_expand(graph, [d, *r, d], params, starts[k])
-                   for k, (d, r) in enumerate(zip(result.docks, result.routes)))
+    robots = tuple(_expand(graph, [d, *r, d], params, starts[k]) for k, (d, r) in enumerate(zip(docks, routes)))
     timings["paths_s"] = time.perf_counter() - t0
     timings["total_s"] = time.perf_counter() - t_start
     timings["compile_s"] = compile_seconds() - compiled_before
     objective = {"kind": "time", "unit": "s", "speed_mps": float(params.speed_mps), "dwell_s": float(params.dwell_s),
                  "rides": "connector time_s per floor travelled"}
     seeds = {"seed": params.seed, "placement_seed": int(p_seed), "routing_seed": int(result.best_seed),
-             "routes_from": result.constructor, "placement_seeds": list(p_seeds), "routing_seeds": list(routing_seeds)}
+             "routes_from": source, "placement_seeds": list(p_seeds), "routing_seeds": list(routing_seeds)}
     return BuildingPlan(b, tuple(_floor_plan(f, p) for f, p in zip(floors, graph.placed)), robots, objective,
                         float(result.lower_bound), result.lower_bound_kind, seeds, params.to_dict(),
-                        {k: round(v, 4) for k, v in timings.items()}, tuple(runs), result.note,
-                        float(result.longest))
+                        {k: round(v, 4) for k, v in timings.items()}, tuple(runs), result.note, longest)

@@ -278,15 +278,16 @@ def _positive(value, name) -> None:
 
 @dataclasses.dataclass(frozen=True)
 class BuildingSpec:
-    """A generated building: ``floors`` floors of one footprint (``floor``'s size and stripes),
-    each with its own rooms (its own seed; ``room_widths_m[k]`` overrides floor ``k``'s room
-    widths), and two lifts and one staircase at the same (x, y) on every floor, in the first
-    corridor: the lifts at 10 % and 90 % of the width, the stairs at half of it.
-    ``lift_time_s`` / ``stairs_time_s``: seconds per floor travelled."""
+    """A generated building: ``floors`` floors of one footprint (``floor``'s size and
+    resolution), each with its own rooms (its own seed; ``interiors[k]``: ``OfficeSpec`` fields
+    that floor ``k`` changes, e.g. ``{"room_width_m": (2.0, 2.6)}`` or ``{"layout": "OCO"}``),
+    and two lifts and one staircase at the same (x, y) on every floor, in the first corridor:
+    the lifts at 10 % and 90 % of the width, the stairs at half of it. ``lift_time_s`` /
+    ``stairs_time_s``: seconds per floor travelled."""
 
     floor: OfficeSpec = OfficeSpec(width_m=30.0, height_m=16.0, layout="RCR", n_cross_corridors=0)
     floors: int = 3
-    room_widths_m: tuple[tuple[float, float], ...] | None = None
+    interiors: tuple[dict, ...] | None = None
     lift_time_s: float = 15.0
     stairs_time_s: float = 40.0
 
@@ -309,16 +310,19 @@ def generate_building(spec: BuildingSpec = BuildingSpec(), *, seed: int = 0) -> 
     """
     if isinstance(spec.floors, bool) or not isinstance(spec.floors, Integral) or spec.floors < 1:
         raise ParamError(f"floors must be an integer >= 1, got {spec.floors!r}")
-    widths = spec.room_widths_m or (spec.floor.room_width_m,) * spec.floors
-    if len(widths) != spec.floors:
-        raise ParamError(f"room_widths_m: {len(widths)} entries for {spec.floors} floors")
+    interiors = spec.interiors or ({},) * spec.floors
+    if len(interiors) != spec.floors:
+        raise ParamError(f"interiors: {len(interiors)} entries for {spec.floors} floors")
+    fixed = next((k for i in interiors for k in i if k in ("width_m", "height_m", "resolution_m")), None)
+    if fixed is not None:
+        raise ParamError(f"interiors: {fixed} is the building's footprint, the same on every floor")
     seeds = np.random.default_rng(seed).integers(0, 2**31 - 1, size=spec.floors)
-    grids = tuple(generate_office(dataclasses.replace(spec.floor, room_width_m=tuple(w)), seed=int(s))
-                  for w, s in zip(widths, seeds))
-    corridors = [i for i, s in enumerate(spec.floor.stripes()) if s.kind == "corridor"]
+    specs = [dataclasses.replace(spec.floor, **i) for i in interiors]
+    grids = tuple(generate_office(s, seed=int(k)) for s, k in zip(specs, seeds))
+    corridors = [i for i, s in enumerate(specs[0].stripes()) if s.kind == "corridor"]
     if not corridors:
-        raise ParamError(f"layout {spec.floor.layout!r} has no corridor for the lifts and stairs")
-    plan = _Plan(spec.floor, np.random.default_rng(0))
+        raise ParamError(f"layout {specs[0].layout!r} has no corridor for the lifts and stairs")
+    plan = _Plan(specs[0], np.random.default_rng(0))
     r0, r1 = plan.rows[corridors[0]]
     res = spec.floor.resolution_m
     y = (plan.height_px - (r0 + r1) / 2) * res
@@ -330,5 +334,6 @@ def generate_building(spec: BuildingSpec = BuildingSpec(), *, seed: int = 0) -> 
         for _, _, _, xy in connectors:
             r, c = grid.world_to_cell(np.asarray(xy))
             if not grid.free[r, c]:
-                raise ParamError(f"connector at {xy} falls in a wall of a generated floor")
+                raise ParamError(f"connector at {xy} falls in a wall of a generated floor (the interiors' "
+                                 "corridors differ)")
     return GeneratedBuilding(grids, connectors)

@@ -214,3 +214,23 @@ def test_floor_reachable_only_through_another_floor_is_fine():
     assert check_building(b) is b
     with pytest.raises(MapError, match="'c' is unreachable"):
         check_building(Building(b.floors, b.connectors[:1], b.starts))
+
+
+def test_plan_never_longer_than_its_split_by_floor(small_plan):
+    _, plan = small_plan
+    run = plan.runs[0]
+    assert run["longest_s"] <= min(run["joint_longest_s"], run["split_longest_s"]) + 1e-9
+    assert plan.seeds["routes_from"].startswith(("joint", "split by floor"))
+
+
+def test_split_by_floor_gives_the_busier_floor_more_robots():
+    from gridplan.building_split import split_by_floor
+
+    # floor 0: 6 points in a row 10 s apart, floor 1: 2 points; the start (point 0) beside both
+    xy = np.array([[0.0, 0.0]] + [[10.0 * k, 0.0] for k in range(1, 7)] + [[0.0, 10.0], [0.0, 20.0]])
+    floor = np.array([0] * 7 + [1, 1])
+    costs = np.linalg.norm(xy[:, None] - xy[None], axis=-1)
+    split = split_by_floor(costs, xy, floor, m=3, seeds=(0,))
+    assert split.robots_per_floor == {0: 2, 1: 1}
+    assert sorted(g for r in split.routes for g in r) == list(range(1, 9))
+    assert split_by_floor(costs, xy, floor, m=1, seeds=(0,)) is None          # two floors, one robot
