@@ -21,6 +21,9 @@ from gridplan.errors import GridplanError, MapError, ParamError
 _EXPORTS = {
     "Certificate": "gridplan.certify",
     "certify": "gridplan.certify",
+    "Building": "gridplan.building",
+    "load_building": "gridplan.building",
+    "plan_building": "gridplan.building_plan",
     "GeodesicResult": "gridplan.geodesic",
     "distance_matrix": "gridplan.geodesic",
     "OfficeSpec": "gridplan.mapgen",
@@ -70,6 +73,7 @@ sys.modules[__name__].__class__ = _Package
 
 __all__ = [
     "BPParams",
+    "Building",
     "Certificate",
     "GeodesicResult",
     "GridMap",
@@ -93,10 +97,12 @@ __all__ = [
     "default_map_path",
     "distance_matrix",
     "generate_office",
+    "load_building",
     "load_map",
     "make_workspace",
     "place",
     "plan",
+    "plan_building",
     "save_map",
     "solve_minmax",
     "visibility_windows",

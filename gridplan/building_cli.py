@@ -29,22 +29,22 @@ def summary(plan) -> str:
     return "\n".join(lines)
 
 
-def plan_building_command(args, params, formats, out) -> int:
+def plan_building_command(args, params, formats, out, signals_held) -> int:
     """Plan the building file ``args.map`` with ``params``; write ``formats`` (the map formats
-    a building has no use for, svg, are left out) to ``out``."""
+    a building has no use for, svg, are left out) to ``out``. ``signals_held``: the command's
+    context manager that holds stop signals while C++ extensions load (``gridplan.cli``)."""
     from gridplan.building import check_building, load_building, robot_starts
     from gridplan.building_outputs import FORMATS
-    from gridplan.cli import _signals_held
 
     building = check_building(load_building(args.map))    # answered before JAX is imported
     robot_starts(params, building)
-    with _signals_held():
+    with signals_held():
         from gridplan.building_plan import plan_building
         from gridplan.building_outputs import render_building_files
         from gridplan.outputs import atomic_write
 
     plan = plan_building(building, params)
-    with _signals_held():
+    with signals_held():
         files = render_building_files(plan, [f for f in formats if f in FORMATS])
     for name, data in files.items():
         atomic_write(out / name, data)

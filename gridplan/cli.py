@@ -231,7 +231,7 @@ def _cmd_plan(args) -> int:
     if args.map is not None and _is_building_file(args.map):
         from gridplan.building_cli import plan_building_command
 
-        return plan_building_command(args, params, formats, out)
+        return plan_building_command(args, params, formats, out, _signals_held)
     # the map is read before the planner (and JAX) is imported: a bad file is answered at once
     grid = load_map(default_map_path() if args.map is None else Path(args.map),
                     resolution_m=params.map.resolution_m, free_threshold=params.map.free_threshold)
