@@ -36,10 +36,10 @@ class Split:
 def split_by_floor(costs: np.ndarray, points_xy: np.ndarray, point_floor: np.ndarray, *, m: int, seeds,
                    params: RoutingParams | None = None) -> Split | None:
     """The best greedy split of ``m`` robots over the floors (module text), or None when there
-    are more floors with guards than robots. Point 0 is the one start; ``point_floor[i]``:
+    are more floors with guards than robots, or one only. Point 0 is the one start; ``point_floor[i]``:
     point ``i``'s floor (point 0's is ignored)."""
     floors = sorted({int(f) for f in point_floor[1:]})
-    if len(floors) > m:
+    if len(floors) > m or len(floors) < 2:     # one floor: the split is the joint routing itself
         return None
     others = np.arange(len(point_floor)) > 0
     guards = {f: np.flatnonzero((point_floor == f) & others) for f in floors}

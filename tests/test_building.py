@@ -234,3 +234,25 @@ def test_split_by_floor_gives_the_busier_floor_more_robots():
     assert split.robots_per_floor == {0: 2, 1: 1}
     assert sorted(g for r in split.routes for g in r) == list(range(1, 9))
     assert split_by_floor(costs, xy, floor, m=1, seeds=(0,)) is None          # two floors, one robot
+
+
+def test_one_start_per_robot_on_different_floors():
+    """starts: one per robot; each robot's mission closes at its own start, on its own floor."""
+    from gridplan.building_plan import plan_building
+    from gridplan.params import PlanParams
+
+    hall = GridMap.from_array(np.pad(np.ones((30, 40), bool), 1), resolution_m=0.25)
+    small = GridMap.from_array(np.pad(np.ones((20, 24), bool), 1), resolution_m=0.25, origin=(5.0, 5.0, 0.0))
+    b = Building((Floor("a", hall), Floor("b", small)),
+                 (Connector("lift", "lift", 20.0, {"a": (1.0, 1.0), "b": (6.0, 6.0)}),),
+                 (("a", (8.0, 6.0)), ("b", (9.0, 9.0))))
+    plan = plan_building(b, PlanParams(range_m=2.0, robots=2, routings=2, speed_mps=0.5, dwell_s=1.0))
+    assert [f.certificate["fraction"] for f in plan.floors] == [1.0, 1.0]
+    for r, (floor, xy) in zip(plan.robots, b.starts):
+        assert r.start == (floor, xy) and r.legs[0].floor == floor == r.legs[-1].floor
+        grid = plan.floor(floor).grid
+        centre = grid.cell_to_world(grid.world_to_cell(np.asarray(xy)))
+        assert np.allclose(r.legs[0].path_xy[0], centre) and np.allclose(r.legs[-1].path_xy[-1], centre)
+    assert plan.seeds["routes_from"].startswith("joint")
+    with pytest.raises(ParamError, match="2 starts for 3 robots"):
+        plan_building(b, PlanParams(robots=3, speed_mps=0.5))
