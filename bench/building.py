@@ -33,7 +33,7 @@ from gridplan.routing.params import RoutingParams
 FLOOR = OfficeSpec(width_m=40.0, height_m=20.0, layout="RCR", n_cross_corridors=0, resolution_m=0.1)
 BUILDINGS = {
     # floor 0 small rooms (about twice the guards of the others), floors 1, 2 open halls
-    "unbalanced": BuildingSpec(floor=FLOOR, floors=3, interiors=({"room_width_m": (2.0, 2.6)}, {"layout": "OCO"},
+    "unbalanced": BuildingSpec(floor=FLOOR, floors=3, interiors=({"room_width_m": (1.8, 2.2)}, {"layout": "OCO"},
                                                                  {"layout": "OCO"})),
     "balanced": BuildingSpec(floor=FLOOR, floors=3),
 }

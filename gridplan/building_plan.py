@@ -186,8 +186,6 @@ def _prepare_floor(b: Building, k: int, params: PlanParams, starts) -> _Floor:
         if floor.name in c.at:
             labels.append(c.name)
             xys.append(c.at[floor.name])
-    if not xys:
-        raise MapError(f"{where}: no start and no connector on this floor")
     cells = [cell_of(grid, xy, "start" if lab == "start" else f"connector {lab!r}", where)
              for lab, xy in zip(labels, xys)]
     fparams = fparams.replace(start_xy=xys[0])
@@ -385,7 +383,9 @@ def plan_building(building, params: PlanParams | None = None) -> BuildingPlan:
     floors = [_prepare_floor(b, k, params, starts) for k in range(len(b.floors))]
     timings = {"map_s": time.perf_counter() - t_start, "placement_s": 0.0, "distances_s": 0.0, "routing_s": 0.0}
     routing = RoutingParams(som=params.som, local_search=params.local_search, route_first=params.route_first)
-    routing_seeds = tuple(params.seed + j for j in range(params.routings))
+    # the SOM's work grows with the square of the guards: routings / floors seeds on the joint
+    # matrix keep it growing with the floors (decisions.md, buildings)
+    routing_seeds = tuple(params.seed + j for j in range(-(-params.routings // len(b.floors))))
     p_seeds = range(params.seed, params.seed + params.placements)
     best, runs = None, []
     for p_seed in p_seeds:
