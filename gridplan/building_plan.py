@@ -7,9 +7,11 @@ starts: a pair's cost is its shortest way over a small graph whose edges are the
 on each floor (at ``speed_mps``) between guards, starts and connector points, and the rides
 between one connector's points on two floors (``time_s`` per floor travelled); the dwell is
 added as in ``gridplan.routing.costs``. Shortest paths keep the matrix symmetric and the
-triangle inequality, so ``solve_minmax`` optimises the longest mission time exactly. Each
-route is then expanded back into legs: a floor, the polyline driven there, the guards it stops
-at, and the connector taken at its end.
+triangle inequality, so ``solve_minmax`` optimises the longest mission time exactly (with
+ceil(routings / floors) SOM seeds: the SOM is quadratic in the guards). With one start for
+every robot the plan keeps the better of these routes and a greedy split of the robots by
+floor (``gridplan.building_split``). Each route is then expanded back into legs: a floor, the
+polyline driven there, the guards it stops at, and the connector taken at its end.
 
 >>> import numpy as np
 >>> from gridplan.building import Building, Connector, Floor

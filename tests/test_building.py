@@ -158,7 +158,9 @@ def _building_file(tmp_path, **changes) -> str:
 def test_cli_plans_a_building_file(tmp_path, capsys):
     out = tmp_path / "out"
     assert main(["plan", _building_file(tmp_path), "--speed", "0.5", "--dwell", "1", "--robots", "2",
-                 "--routings", "2", "--range", "2", "--out", str(out), "--quiet"]) == 0
+                 "--routings", "2", "--range", "2", "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "floor ground" in printed and "floor first" in printed and "robot 2" in printed
     data = json.loads((out / "plan.json").read_text())
     assert [f["certificate"]["fraction"] for f in data["floors"]] == [1.0, 1.0]
     assert (out / "overview.png").exists() and (out / "plan_2_first.png").exists()
@@ -196,6 +198,8 @@ def test_duplicate_floor_names_and_missing_speed(tmp_path, capsys):
         check_building(load_building(tmp_path / "dup.yaml"))
     assert main(["plan", path, "--out", str(tmp_path / "o")]) == 2
     assert "speed" in capsys.readouterr().err and not (tmp_path / "o").exists()
+    assert main(["plan", path, "--speed", "1", "--start", "1,1", "--out", str(tmp_path / "o")]) == 2
+    assert "starts are in its file" in capsys.readouterr().err and not (tmp_path / "o").exists()
 
 
 def test_save_and_load_round_trip(tmp_path):
