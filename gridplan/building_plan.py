@@ -384,7 +384,13 @@ def plan_building(building, params: PlanParams | None = None) -> BuildingPlan:
     t_start = time.perf_counter()
     floors = [_prepare_floor(b, k, params, starts) for k in range(len(b.floors))]
     timings = {"map_s": time.perf_counter() - t_start, "placement_s": 0.0, "distances_s": 0.0, "routing_s": 0.0}
-    routing = RoutingParams(som=params.som, local_search=params.local_search, route_first=params.route_first)
+    # the plan's routing budget (time_limit_s), per placement: half for the joint routing, half
+    # for the split candidate's per-floor routings (at most robots + floors of them)
+    share_s = None if params.time_limit_s is None else params.time_limit_s / params.placements / 2
+    routing = RoutingParams(som=params.som, local_search=params.local_search, route_first=params.route_first,
+                            search=params.search, time_limit_s=share_s)
+    split_routing = dataclasses.replace(
+        routing, time_limit_s=None if share_s is None else share_s / (params.robots + len(b.floors)))
     # the SOM's work grows with the square of the guards: routings / floors seeds on the joint
     # matrix keep it growing with the floors (decisions.md, buildings)
     routing_seeds = tuple(params.seed + j for j in range(-(-params.routings // len(b.floors))))
@@ -401,7 +407,7 @@ def plan_building(building, params: PlanParams | None = None) -> BuildingPlan:
                               distances=graph.costs, params=routing)
         routes, docks, source = result.routes, result.docks, f"joint ({result.constructor})"
         split = (split_by_floor(graph.costs, graph.points_xy, graph.point_floor, m=params.robots,
-                                seeds=routing_seeds[:1], params=routing) if graph.n_docks == 1 else None)
+                                seeds=routing_seeds[:1], params=split_routing) if graph.n_docks == 1 else None)
         if split is not None and split.longest < result.longest - 1e-9:
             per_floor = ", ".join(f"{b.names[f]} {k}" for f, k in split.robots_per_floor.items())
             routes, docks, source = split.routes, (0,) * params.robots, f"split by floor ({per_floor})"
