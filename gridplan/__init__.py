@@ -48,7 +48,7 @@ _EXPORTS = {
 }
 
 
-__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS, also={"plan"})
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS, also={"plan", "replan"})
 
 
 class _Package(types.ModuleType):
@@ -62,6 +62,15 @@ class _Package(types.ModuleType):
 
     @plan.setter
     def plan(self, value):
+        pass
+
+    @property
+    def replan(self):
+        """``gridplan.replan.replan``, the same way (a plan re-planned after its progress)."""
+        return importlib.import_module("gridplan.replan").replan
+
+    @replan.setter
+    def replan(self, value):
         pass
 
 
@@ -97,6 +106,7 @@ __all__ = [
     "make_workspace",
     "place",
     "plan",
+    "replan",
     "save_map",
     "solve_minmax",
     "visibility_windows",

@@ -4,6 +4,7 @@
     gridplan info MAP
     gridplan sweep SWEEP.yaml [--results DIR] [--workers 2] [--scheduler tcp://host:port]
     gridplan report RESULTS_DIR [--out DIR]
+    gridplan replan PLAN_DIR --progress PROGRESS --out DIR [--speed V] [--dwell S]
 
 Bad input ends with one line naming the problem on stderr, exit status 2, and no files.
 """
@@ -11,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import dataclasses
 import logging
 import os
 import sys
@@ -101,6 +103,20 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--workers", type=_integer, default=2, help="local worker processes (default 2)")
     s.add_argument("--scheduler", help="Dask scheduler address, e.g. tcp://127.0.0.1:8786")
     s.add_argument("--quiet", action="store_true")
+
+    q = sub.add_parser("replan", help="re-plan a saved plan's remaining stops from where the robots are")
+    q.add_argument("plan_dir", help="folder of the plan (its plan.json)")
+    q.add_argument("--progress", required=True, help="YAML or JSON: per robot the stops done, where it is, "
+                                                     "whether it is available (README: Re-planning)")
+    q.add_argument("--speed", dest="speed_mps", type=_number, help="robot speed in m/s (default: the plan's)")
+    q.add_argument("--dwell", dest="dwell_s", type=_number, help="seconds at each sensing location (default: the plan's)")
+    q.add_argument("--routings", type=_integer, help="routing seeds (default: the plan's)")
+    q.add_argument("--seed", type=_integer, help="first routing seed (default: the plan's)")
+    q.add_argument("--skip-unreachable", action="store_true",
+                   help="plan the guards that can be reached and list the others (default: an error)")
+    q.add_argument("--out", required=True, help="output folder for the re-plan")
+    q.add_argument("--format", default=",".join(_formats()), help="as for plan")
+    q.add_argument("--quiet", action="store_true", help="no summary")
 
     r = sub.add_parser("report", help="the paper's Tables 1-4 from a sweep's results")
     r.add_argument("results_dir")
@@ -298,6 +314,31 @@ def _cmd_info(args) -> int:
     return 0
 
 
+def _cmd_replan(args) -> int:
+    with _signals_held():           # jaxlib, OpenCV, matplotlib: as in plan
+        from gridplan.outputs import FORMATS, atomic_write, render_files
+        from gridplan.replan import plan_params, replan, summary
+        from gridplan.result import Plan
+
+    formats = tuple(f.strip() for f in args.format.split(",") if f.strip())
+    unknown = sorted(set(formats) - set(FORMATS))
+    if unknown:
+        raise GridplanError(f"unknown output format {unknown[0]!r}; known: {', '.join(FORMATS)}")
+    plan = Plan.load(args.plan_dir)
+    overrides = {k: getattr(args, k) for k in ("speed_mps", "dwell_s", "routings", "seed") if getattr(args, k) is not None}
+    params = plan_params(plan).replace(**overrides) if overrides else None
+    result = replan(plan, args.progress, params, skip_unreachable=args.skip_unreachable)
+    result = dataclasses.replace(result, replan=result.replan | {"from": str(args.plan_dir)})
+    with _signals_held():
+        files = render_files(result, formats)
+    for name, data in files.items():
+        atomic_write(Path(args.out) / name, data)
+    if not args.quiet:
+        print(summary(result))
+        print(f"wrote      {args.out}/ ({', '.join(files)})")
+    return 0
+
+
 def _cmd_sweep(args) -> int:
     with _signals_held():
         from gridplan.sweep import SweepSpec, run_sweep
@@ -404,10 +445,11 @@ def main(argv=None) -> int:
     sys.unraisablehook = _unraisable_hook(default_hook)
     try:
         args = build_parser().parse_args(argv)
-        commands = {"plan": _cmd_plan, "info": _cmd_info, "sweep": _cmd_sweep, "report": _cmd_report}
+        commands = {"plan": _cmd_plan, "info": _cmd_info, "sweep": _cmd_sweep, "report": _cmd_report,
+                    "replan": _cmd_replan}
         status = commands[args.command](args)
         _check_signals()
-        if argv is None and args.command in ("plan", "info"):
+        if argv is None and args.command in ("plan", "info", "replan"):
             _leave(status)
         return status
     except GridplanError as exc:
@@ -448,7 +490,7 @@ def _leave(status: int) -> None:
 def _command_of(argv) -> str | None:
     """The subcommand named on the command line (for messages), or None."""
     words = sys.argv[1:] if argv is None else list(argv)
-    return next((w for w in words if w in ("plan", "info", "sweep", "report")), None)
+    return next((w for w in words if w in ("plan", "info", "sweep", "report", "replan")), None)
 
 
 if __name__ == "__main__":

@@ -18,7 +18,9 @@ observable_cells, unobservable_cells, reachable_cells (the targets), raw_fractio
 raw_reachable_cells, raw_unseen_cells, method, resolution_m, range_px}, seeds{seed, placement_seed,
 routing_seed, routes_from (som | route_first), placement_seeds, routing_seeds}, params, timings_s,
 runs[{placement_seed, routing_seed, guards, longest_paper_m, longest_m, longest_paper_s,
-longest_s}], note``. Under a time objective (``objective.kind == "time"``) ``time_s`` is each
+longest_s}], note`` and, for a re-plan (``gridplan.replan``), ``replan{from, progress, done,
+remaining, covered, unreachable, unavailable, starts[{robot, x, y}]}`` (guard ids; a robot's
+path then starts at its position in ``starts``; unavailable robots have no waypoints file). Under a time objective (``objective.kind == "time"``) ``time_s`` is each
 robot's driving time plus its dwell, the bound, the gap and the runs' ``*_s`` are in seconds,
 and ``lower_bound_m``, ``longest_paper_m`` and the runs' ``*_m`` are null; otherwise
 ``time_s`` is null. ``start`` is robot 1's dock; ``dock`` is each robot's own.
@@ -119,6 +121,7 @@ def plan_to_dict(plan) -> dict:
         "timings_s": plan.timings_s,
         "runs": [run.__dict__ for run in plan.runs],
         "note": plan.note,
+        **({"replan": plan.replan} if plan.replan is not None else {}),
     }
 
 
@@ -134,11 +137,23 @@ def routes_csv(plan) -> bytes:
     """One row per stop: robot, order, x, y, guard (empty for the robot's dock)."""
     rows = []
     for k, (route, dock) in enumerate(zip(plan.robots, plan.docks_xy)):
+        if not _active(plan, k):
+            continue
         stops = [None, *route.guards, None]
         for order, g in enumerate(stops):
-            x, y = dock if g is None else plan.guards_xy[g]
+            x, y = _route_start(plan, k) if g is None and order == 0 else dock if g is None else plan.guards_xy[g]
             rows.append([k + 1, order, round(float(x), 4), round(float(y), 4), "" if g is None else g])
     return _csv(rows, ["robot", "order", "x", "y", "guard"])
+
+
+def _active(plan, robot: int) -> bool:
+    """False for a robot a re-plan left out (``replan.unavailable``, numbered from 1)."""
+    return plan.replan is None or robot + 1 not in plan.replan.get("unavailable", ())
+
+
+def _route_start(plan, robot: int):
+    """Where a robot's route starts: its dock, or after a re-plan its position then."""
+    return plan.robots[robot].path_xy[0] if plan.replan is not None else plan.docks_xy[robot]
 
 
 def runs_csv(plan) -> bytes:
@@ -235,7 +250,8 @@ def render_files(plan, formats=FORMATS) -> dict[str, bytes]:
         files["routes.geojson"] = routes_geojson(plan)
     if "nav2" in formats:
         for k in range(len(plan.robots)):
-            files[f"waypoints_robot{k + 1}.yaml"] = nav2_waypoints(plan, k)
+            if _active(plan, k):
+                files[f"waypoints_robot{k + 1}.yaml"] = nav2_waypoints(plan, k)
     pictures = _figure_bytes(plan, [fmt for fmt in ("png", "svg") if fmt in formats])
     files.update({f"plan.{fmt}": data for fmt, data in pictures.items()})
     return files

@@ -12,6 +12,8 @@ REACHABLE_ALPHA = 0.35
 DROPPED_RGB = (1.0, 0.65, 0.0)      # free cells the clean-up took out of the targets
 SPECK_RGB = (0.85, 0.2, 0.85)       # blocked specks the clean-up made transparent
 RAW_UNSEEN_RGB = (0.9, 0.1, 0.1)    # reachable free cells the guards do not see on the raw map
+DONE_RGB = (0.55, 0.55, 0.55)       # a re-plan's done stops
+COVERED_RGB = (0.85, 0.85, 0.85)    # a re-plan's guards that the done stops' view made needless
 SAVE_DPI = 150                      # the dpi of plan.png (``gridplan.outputs``)
 MAP_PX_PER_FIGURE_PX = 2            # the map layer has at most this many pixels per figure pixel
 
@@ -154,6 +156,8 @@ def plot_plan(plan, ax=None):
         if len(g):
             ax.plot(plan.guards_xy[g, 0], plan.guards_xy[g, 1], "o", color=colour, markersize=4,
                     markeredgecolor="black", markeredgewidth=0.4, zorder=5)
+    if getattr(plan, "replan", None):
+        _replan_marks(ax, plan)
     ax.plot([], [], "o", color="white", markeredgecolor="black", label=f"{len(plan.guards_xy)} guards")
     docks = np.array(sorted(set(plan.docks_xy), key=plan.docks_xy.index), dtype=float).reshape(-1, 2)
     ax.plot(docks[:, 0], docks[:, 1], marker="*", markersize=16, color="gold", markeredgecolor="black",
@@ -164,6 +168,20 @@ def plot_plan(plan, ax=None):
     ax.set_title(f"{len(plan.robots)} robots, range {plan.params['range_m']:g} m, " + _objective_title(plan))
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, framealpha=0.9)
     return ax
+
+
+def _replan_marks(ax, plan) -> None:
+    """A re-plan's done stops grey, the guards their view made needless light grey, and each
+    available robot's position (where its route starts) a triangle."""
+    info = plan.replan
+    for key, colour, label in (("done", DONE_RGB, "done"), ("covered", COVERED_RGB, "seen by done stops")):
+        g = np.asarray(info.get(key, []), dtype=int)
+        if len(g):
+            ax.plot(plan.guards_xy[g, 0], plan.guards_xy[g, 1], "o", color=colour, markersize=4,
+                    markeredgecolor="dimgrey", markeredgewidth=0.4, label=f"{len(g)} {label}", zorder=5)
+    here = np.array([[s["x"], s["y"]] for s in info.get("starts", [])], dtype=float).reshape(-1, 2)
+    ax.plot(here[:, 0], here[:, 1], "^", color="white", markeredgecolor="black", markersize=8,
+            linestyle="none", label="robots now", zorder=6)
 
 
 def _objective_title(plan) -> str:

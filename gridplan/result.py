@@ -83,6 +83,8 @@ class Plan:
     workspace: object | None = dataclasses.field(default=None, repr=False)
     lower_bound_kind: str = "farthest"      # which bound lower_bound_m is (gridplan.routing)
     objective: dict = dataclasses.field(default_factory=lambda: {"kind": "length", "unit": "m"})
+    # a re-plan's plan.json ``replan`` section (``gridplan.replan``): None for a plan from scratch
+    replan: dict | None = None
 
     @property
     def longest_m(self) -> float:
@@ -161,6 +163,7 @@ class Plan:
             lower_bound_kind=data.get("lower_bound_kind", "farthest"),
             objective=data.get("objective", {"kind": "length", "unit": "m"}),
             version=data["version"],
+            replan=data.get("replan"),
         )
 
     def plot(self, ax=None):
