@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from gridplan.certify import certify
+from gridplan.compile_cache import compile_seconds, enable_default
 from gridplan.covered import needed_guards
 from gridplan.errors import ParamError
 from gridplan.geodesic import distance_matrix
@@ -235,6 +236,8 @@ def replan(plan, progress, params: PlanParams | None = None, *, skip_unreachable
     mapping or a YAML/JSON file, ``gridplan.progress``). ``params``: the plan's own by default
     (``speed_mps``, ``dwell_s``, ``routings``, ``seed`` and the routing stages are used).
     Returns a ``Plan`` whose ``replan`` says what was done, dropped, unreachable, remaining."""
+    enable_default()                      # the persistent compilation cache, as gridplan.plan
+    compiled_before = compile_seconds()
     start_t = time.perf_counter()
     pb = open_problem(plan, progress, params, skip_unreachable=skip_unreachable)
     plan, params, grid, n = pb.plan, pb.params, pb.grid, len(pb.available)
@@ -270,6 +273,7 @@ def replan(plan, progress, params: PlanParams | None = None, *, skip_unreachable
                                            range_px=float(plan.certificate["range_px"]))
     timings["certify_s"] = time.perf_counter() - t0
     timings["total_s"] = time.perf_counter() - start_t
+    timings["compile_s"] = compile_seconds() - compiled_before
     replan_info = {
         "from": pb.origin, "progress": pb.progress.data, "done": pb.done, "remaining": visited,
         "covered": pb.covered, "unreachable": pb.unreachable,
