@@ -5,15 +5,16 @@ Scenario: every robot has done a third of its stops (rounded down) when robot 1 
 
 - the independent check: ``gridplan.certify`` on the done and the re-planned guards gives the
   plan's own certified fraction, and every needed guard is on exactly one route;
-- the longest remaining route (m): ``gridplan replan`` (the plan's 16 routing seeds) against a
-  generous reference over the same guards and starts: the better of gridplan with
-  ``--reference-seeds`` seeds and OR-Tools' open-route model (each vehicle its own start and
-  end, global span cost on the distance dimension, guided local search for ``--ortools-s``);
+- the longest remaining route (m): ``gridplan replan`` (its defaults: 4 SOM seeds, 100
+  ruin-and-recreate kicks) against a generous reference over the same guards and starts: the
+  better of gridplan with ``--reference-seeds`` seeds and ``--reference-kicks`` kicks and
+  OR-Tools' open-route model (each vehicle its own start and end, global span cost on the
+  distance dimension, guided local search for ``--ortools-s``);
 - the naive fix: robot 1's remaining stops appended, in their order, to the route of the robot
   standing nearest to it (geodesic), every other robot finishing its own route;
 - the wall time of ``gridplan replan`` as a process, warm (median of the runs after the first).
 
-    python bench/replan.py                          # both maps, about 6 minutes on 2 busy cores
+    python bench/replan.py                          # both maps, about 8 minutes on 2 busy cores
     python bench/replan.py --maps C --plans /tmp/plans --process-runs 0
 """
 from __future__ import annotations
@@ -33,7 +34,7 @@ from gridplan.certify import certify
 from gridplan.geodesic import distance_matrix
 from gridplan.params import PlanParams
 from gridplan.plan import plan as make_plan
-from gridplan.replan import open_problem, plan_params, replan
+from gridplan.replan import open_problem, replan
 from gridplan.result import Plan
 from gridplan.routing.open_routes import open_cost
 
@@ -121,7 +122,8 @@ def process_seconds(folder: Path, progress: Path, runs: int) -> float | None:
     return statistics.median(times[1:]) if runs else None
 
 
-def bench_map(name: str, plans: Path, reference_seeds: int, ortools_s: float, runs: int) -> dict:
+def bench_map(name: str, plans: Path, reference_seeds: int, reference_kicks: int, ortools_s: float,
+              runs: int) -> dict:
     folder = plan_dir(plans, name)
     plan = Plan.load(folder)
     progress = scenario(plan)
@@ -132,7 +134,7 @@ def bench_map(name: str, plans: Path, reference_seeds: int, ortools_s: float, ru
     replan_s = time.perf_counter() - t0
     problem = open_problem(plan, progress)
     fraction, routed_once = check_coverage(plan, replanned, problem)
-    generous = replan(plan, progress, plan_params(plan).replace(routings=reference_seeds))
+    generous = replan(plan, progress, routings=reference_seeds, kicks=reference_kicks)
     ortools = ortools_open(problem, ortools_s)
     reference = min(generous.longest_m, ortools)
     naive = naive_longest(plan, progress, problem)
@@ -151,17 +153,18 @@ def main() -> None:
     parser.add_argument("--plans", default=str(Path(tempfile.gettempdir()) / "gridplan-bench-replan"),
                         help="folder of the maps' plans (made once)")
     parser.add_argument("--reference-seeds", type=int, default=128)
-    parser.add_argument("--ortools-s", type=float, default=30.0)
+    parser.add_argument("--reference-kicks", type=int, default=800)
+    parser.add_argument("--ortools-s", type=float, default=60.0)
     parser.add_argument("--process-runs", type=int, default=2, help="warm process runs timed (0: none)")
     args = parser.parse_args()
     plans = Path(args.plans)
     plans.mkdir(parents=True, exist_ok=True)
     print("| map | guards | done | to visit | certified again (plan) | once | replan m | gridplan "
-          f"{args.reference_seeds} seeds m | OR-Tools {args.ortools_s:g} s m | over reference | naive m | "
+          f"{args.reference_seeds} seeds {args.reference_kicks} kicks m | OR-Tools {args.ortools_s:g} s m | over reference | naive m | "
           "shorter than naive | in process s | process s (warm) |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for name in args.maps.split(","):
-        r = bench_map(name, plans, args.reference_seeds, args.ortools_s, args.process_runs)
+        r = bench_map(name, plans, args.reference_seeds, args.reference_kicks, args.ortools_s, args.process_runs)
         process = "-" if r["process_s"] is None else f"{r['process_s']:.2f}"
         print(f"| {r['map']} | {r['guards']} | {r['done']} | {r['to_visit']} | {r['fraction']:.4f} "
               f"({r['plan_fraction']:.4f}) | {r['routed_once']} | {r['replan_m']:.1f} | {r['generous_m']:.1f} | "

@@ -110,7 +110,8 @@ def build_parser() -> argparse.ArgumentParser:
                                                      "whether it is available (README: Re-planning)")
     q.add_argument("--speed", dest="speed_mps", type=_number, help="robot speed in m/s (default: the plan's)")
     q.add_argument("--dwell", dest="dwell_s", type=_number, help="seconds at each sensing location (default: the plan's)")
-    q.add_argument("--routings", type=_integer, help="routing seeds (default: the plan's)")
+    q.add_argument("--routings", type=_integer, default=4, help="SOM routing seeds (default 4)")
+    q.add_argument("--kicks", type=_integer, default=100, help="ruin-and-recreate rounds of the open routes (default 100)")
     q.add_argument("--seed", type=_integer, help="first routing seed (default: the plan's)")
     q.add_argument("--skip-unreachable", action="store_true",
                    help="plan the guards that can be reached and list the others (default: an error)")
@@ -325,9 +326,10 @@ def _cmd_replan(args) -> int:
     if unknown:
         raise GridplanError(f"unknown output format {unknown[0]!r}; known: {', '.join(FORMATS)}")
     plan = Plan.load(args.plan_dir)
-    overrides = {k: getattr(args, k) for k in ("speed_mps", "dwell_s", "routings", "seed") if getattr(args, k) is not None}
+    overrides = {k: getattr(args, k) for k in ("speed_mps", "dwell_s", "seed") if getattr(args, k) is not None}
     params = plan_params(plan).replace(**overrides) if overrides else None
-    result = replan(plan, args.progress, params, skip_unreachable=args.skip_unreachable)
+    result = replan(plan, args.progress, params, routings=args.routings, kicks=args.kicks,
+                    skip_unreachable=args.skip_unreachable)
     result = dataclasses.replace(result, replan=result.replan | {"from": str(args.plan_dir)})
     with _signals_held():
         files = render_files(result, formats)

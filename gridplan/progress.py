@@ -138,7 +138,7 @@ def _robot(row: dict, route: tuple[int, ...], n_guards: int, where: str) -> Robo
         on_route = [g for g in route if g in done]
         last = on_route[-1] if on_route else (done[-1] if done else None)
         return RobotProgress(done, at_xy, last, False, available)
-    reached = len(route)
+    reached = len(route) if "missed_waypoints" in row else 0    # a Nav2 list without done: run to its end
     if "done" in row:
         reached = _index(row["done"], len(route), f"{where}: stop count done =")
     if "missed_waypoints" not in row:

@@ -45,6 +45,8 @@ from gridplan.routing.params import RoutingParams
 log = logging.getLogger(__name__)
 
 LOWER_BOUND_KIND = "open_through"   # gridplan.routing.open_routes.open_lower_bound
+ROUTINGS = 4        # SOM seeds of a re-plan by default: the open routes' own search does the rest
+KICKS = 100         # ruin-and-recreate rounds of a re-plan by default (gridplan.routing.open_routes)
 
 
 def plan_params(plan: Plan) -> PlanParams:
@@ -212,7 +214,8 @@ def open_problem(plan, progress, params: PlanParams | None = None, *,
                          starts, geo, costs, reach, need.seen, timings)
 
 
-def route_problem(problem: ReplanProblem, seeds, routing: RoutingParams) -> tuple[dict[int, list[int]], float]:
+def route_problem(problem: ReplanProblem, seeds, routing: RoutingParams,
+                  kicks: int = KICKS) -> tuple[dict[int, list[int]], float]:
     """``({a: guard ids in order}, lower bound)``: MinMax open routes of the problem's robots,
     solved apart for each group of robots the blocked cells keep apart."""
     n = len(problem.available)
@@ -224,17 +227,19 @@ def route_problem(problem: ReplanProblem, seeds, routing: RoutingParams) -> tupl
         idx = [*group, *(n + a for a in group), *guards]
         g = len(group)
         res = solve_open(xy[idx], problem.costs[np.ix_(idx, idx)], range(g), range(g, 2 * g),
-                         range(2 * g, len(idx)), seeds=seeds, params=routing)
+                         range(2 * g, len(idx)), seeds=seeds, params=routing, kicks=kicks)
         bound = max(bound, res.lower_bound)
         for a, route in zip(group, res.routes):
             routes[a] = [problem.keep[idx[i] - 2 * n] for i in route]
     return routes, bound
 
 
-def replan(plan, progress, params: PlanParams | None = None, *, skip_unreachable: bool = False) -> Plan:
+def replan(plan, progress, params: PlanParams | None = None, *, routings: int = ROUTINGS, kicks: int = KICKS,
+           skip_unreachable: bool = False) -> Plan:
     """Re-plan ``plan`` (a ``Plan`` or a plan folder) after ``progress`` (a ``Progress``, a
     mapping or a YAML/JSON file, ``gridplan.progress``). ``params``: the plan's own by default
-    (``speed_mps``, ``dwell_s``, ``routings``, ``seed`` and the routing stages are used).
+    (``speed_mps``, ``dwell_s``, ``seed`` and the routing stages are used); ``routings`` SOM
+    seeds from ``params.seed`` and ``kicks`` ruin-and-recreate rounds route the robots.
     Returns a ``Plan`` whose ``replan`` says what was done, dropped, unreachable, remaining."""
     enable_default()                      # the persistent compilation cache, as gridplan.plan
     compiled_before = compile_seconds()
@@ -243,9 +248,11 @@ def replan(plan, progress, params: PlanParams | None = None, *, skip_unreachable
     plan, params, grid, n = pb.plan, pb.params, pb.grid, len(pb.available)
     timings = dict(pb.timings_s)
     t0 = time.perf_counter()
-    seeds = tuple(params.seed + j for j in range(params.routings))
+    if isinstance(kicks, bool) or not isinstance(kicks, int) or kicks < 0:
+        raise ParamError(f"kicks must be an integer >= 0, got {kicks!r}")
+    seeds = tuple(params.seed + j for j in range(routings))
     routes, bound = route_problem(pb, seeds, RoutingParams(som=params.som, local_search=params.local_search,
-                                                           route_first=params.route_first))
+                                                           route_first=params.route_first), kicks)
     timings["routing_s"] = time.perf_counter() - t0
 
     t0 = time.perf_counter()
@@ -286,7 +293,7 @@ def replan(plan, progress, params: PlanParams | None = None, *, skip_unreachable
     return Plan(
         map_summary=plan.map_summary, start_xy=plan.start_xy, guards_rc=plan.guards_rc, guards_xy=plan.guards_xy,
         robots=tuple(robots), lower_bound_m=None if timed else bound, longest_paper_m=None,
-        certificate=certificate, seeds={"seed": params.seed, "routing_seeds": list(seeds)},
+        certificate=certificate, seeds={"seed": params.seed, "routing_seeds": list(seeds), "kicks": kicks},
         params=params.to_dict(), timings_s={k: round(v, 4) for k, v in timings.items()}, runs=(), note=note,
         grid=grid, raw_unseen_rc=raw_unseen, workspace=pb.workspace, lower_bound_kind=LOWER_BOUND_KIND,
         objective=(_time_objective(params, bound) if timed else {"kind": "length", "unit": "m"}),
@@ -296,10 +303,14 @@ def replan(plan, progress, params: PlanParams | None = None, *, skip_unreachable
 def _certificate(plan: Plan, grid, ws, seen: np.ndarray, guards_rc: np.ndarray, *, exact_raw: bool,
                  range_px: float) -> tuple[dict, np.ndarray | None]:
     """plan.json ``certificate`` of the re-plan: ``seen`` (the target cells the done and kept
-    guards see, exact) over the plan's observable targets; on the raw map certified again
-    (``gridplan.certify``) when guards were left out (``exact_raw``), else the plan's own figures
-    (the same guards). Also the raw map's unseen cells, where known."""
+    guards see, exact) over the plan's observable targets; certified again (``gridplan.certify``,
+    on the targets and on the raw map) when guards were left out (``exact_raw``), else the
+    plan's raw-map figures (the same guards). Also the raw map's unseen cells, where known."""
     target = plan.certificate.get("target", 1.0)
+    if exact_raw:       # some guards are left out: what the others see, certified again
+        seen = np.zeros(ws.targets.shape, bool)
+        seen[ws.targets] = True
+        seen[tuple(certify(ws.sight_free, ws.targets, guards_rc, range_px).unseen_rc.T)] = False
     n_seen = int((seen & ws.targets).sum())
     of = int(ws.targets.sum()) if target < 1.0 else int(plan.certificate.get("observable_cells", ws.targets.sum()))
     out = dict(plan.certificate) | {

@@ -7,7 +7,7 @@ import pytest
 
 from gridplan.routing import mission_costs
 from gridplan.routing.open_routes import (improve_open_routes, open_cost, open_costs, open_lower_bound, orient,
-                                          pair_matrix, solve_open)
+                                          pair_matrix, ruin_and_recreate, solve_open)
 
 
 def _instance(seed: int, n_guards: int, m: int = 2):
@@ -62,12 +62,12 @@ def test_pair_node_route_is_the_mean_of_both_orientations(seed):
     assert n == len(guards) + 2
 
 
-@pytest.mark.parametrize("seed,n_guards", [(s, n) for s in range(6) for n in (5, 7)])
+@pytest.mark.parametrize("seed,n_guards", [(s, n) for s in range(8) for n in (5, 7)])
 def test_solve_open_matches_brute_force(seed, n_guards):
     """Two robots, up to 7 guards: every guard visited once, costs exact, the longest route
     optimal (enumerated) and never below the lower bound."""
     xy, cost, starts, ends, guards = _instance(seed, n_guards)
-    res = solve_open(xy, cost, starts, ends, guards, seeds=2)
+    res = solve_open(xy, cost, starts, ends, guards, seeds=2, kicks=30)
     assert sorted(g for r in res.routes for g in r) == guards
     assert np.allclose(res.costs, open_costs(res.routes, cost, starts, ends))
     optimum = brute_force_two(cost, starts, ends, guards)
@@ -80,11 +80,20 @@ def test_solve_open_in_mission_time_matches_brute_force(seed):
     """The time objective (driving plus dwell at each guard, none at starts and ends)."""
     xy, lengths, starts, ends, guards = _instance(10 + seed, 6)
     cost = mission_costs(lengths, speed_mps=0.5, dwell_s=4.0, docks=starts + ends)
-    res = solve_open(xy, cost, starts, ends, guards, seeds=2)
+    res = solve_open(xy, cost, starts, ends, guards, seeds=2, kicks=30)
     for route, s, e, c in zip(res.routes, starts, ends, res.costs):
         p = [s, *route, e]
         assert c == pytest.approx(sum(lengths[a, b] for a, b in zip(p[:-1], p[1:])) / 0.5 + 4.0 * len(route))
     assert res.longest == pytest.approx(brute_force_two(cost, starts, ends, guards), rel=1e-9)
+
+
+def test_ruin_and_recreate_is_seeded_and_never_worse():
+    """Same seed, same routes; the kicks never lengthen the longest route."""
+    _, cost, starts, ends, guards = _instance(4, 30, m=3)
+    plain = improve_open_routes([guards, [], []], cost, starts, ends)
+    kicked = ruin_and_recreate([guards, [], []], cost, starts, ends, kicks=20, seed=5)
+    assert kicked == ruin_and_recreate([guards, [], []], cost, starts, ends, kicks=20, seed=5)
+    assert open_costs(kicked, cost, starts, ends).max() <= open_costs(plain, cost, starts, ends).max() + 1e-9
 
 
 def test_improve_open_routes_never_loses_a_guard_or_gets_longer():

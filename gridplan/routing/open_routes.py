@@ -9,7 +9,9 @@ exactly the mean of the route's two open orientations, so its better orientation
 longer; the pair matrix is symmetric and keeps the triangle inequality of ``c``. The closed
 routes are then oriented and improved on the true open costs (:func:`improve_open_routes`:
 2-opt and Or-opt inside each path with both ends fixed, then relocations and exchanges of the
-longest path's guards into the others, scored by the longer of the two changed paths).
+longest path's guards into the others, scored by the longer of the two changed paths;
+``gridplan.kernels.open_path`` and ``open_moves`` in numba), and ``kicks`` rounds of ruin and
+recreate around a random guard (:func:`ruin_and_recreate`).
 
 >>> import numpy as np
 >>> xy = np.array([[0., 0], [10, 0], [4, 0], [6, 0]])       # start, end, two guards
@@ -24,9 +26,12 @@ import logging
 
 import numpy as np
 
+from gridplan.kernels.open_moves import best_exchange, best_relocation, best_tail_exchange
+from gridplan.kernels.open_path import improve_path as _improve_path
+
 log = logging.getLogger(__name__)
 
-OR_OPT_SEGMENTS = (1, 2, 3)     # Or-opt moves segments of this many guards, either way round
+RUIN_MAX = 30           # guards taken out in one ruin-and-recreate round, at most
 
 
 def open_cost(route, cost: np.ndarray, start: int, end: int) -> float:
@@ -73,179 +78,14 @@ def orient(route, cost: np.ndarray, start: int, end: int) -> list[int]:
     return back if open_cost(back, cost, start, end) < open_cost(route, cost, start, end) else route
 
 
-def _two_opt(p: np.ndarray, cost: np.ndarray, tol: float) -> np.ndarray:
-    """Best-improvement 2-opt of the open path ``p`` (both ends fixed) until no reversal helps."""
-    k = len(p) - 2
-    if k < 2:
-        return p
-    upper = np.triu(np.ones((k, k), bool), 1)
-    while True:
-        edge = cost[p[:-1], p[1:]]
-        # reversing p[i..j] (1 <= i < j <= k) swaps edges (p[i-1], p[i]) and (p[j], p[j+1])
-        delta = (cost[p[:k, None], p[None, 1:k + 1]] + cost[p[1:k + 1, None], p[None, 2:]]
-                 - edge[:k, None] - edge[None, 1:])
-        delta = np.where(upper, delta, np.inf)
-        flat = int(delta.argmin())
-        if not delta.flat[flat] < -tol:
-            return p
-        i, j = divmod(flat, k)
-        p = np.concatenate([p[:i + 1], p[i + 1:j + 2][::-1], p[j + 2:]])
-
-
-def _or_opt(p: np.ndarray, cost: np.ndarray, tol: float) -> tuple[np.ndarray, bool]:
-    """One pass of Or-opt on the open path ``p``: each segment of ``OR_OPT_SEGMENTS`` guards
-    moved (either way round) to its best gap if that shortens the path; returns ``(p, moved)``."""
-    moved = False
-    for size in OR_OPT_SEGMENTS:
-        i = 1
-        while i + size <= len(p) - 1:          # the segment p[i : i + size], ends excluded
-            seg = p[i:i + size]
-            prev, nxt = p[i - 1], p[i + size]
-            gain = cost[prev, seg[0]] + cost[seg[-1], nxt] - cost[prev, nxt]
-            rest = np.concatenate([p[:i], p[i + size:]])
-            u, v = rest[:-1], rest[1:]
-            base = cost[u, v]
-            ins = np.stack([cost[u, seg[0]] + cost[seg[-1], v] - base,      # as it is
-                            cost[u, seg[-1]] + cost[seg[0], v] - base])     # reversed
-            ins[0, i - 1] = np.inf                                           # its own place
-            flat = int(ins.argmin())
-            way, gap = divmod(flat, len(u))
-            if ins.flat[flat] < gain - tol:
-                piece = seg if way == 0 else seg[::-1]
-                p = np.concatenate([rest[:gap + 1], piece, rest[gap + 1:]])
-                moved = True
-            else:
-                i += 1
-    return p, moved
-
-
 def improve_path(p: np.ndarray, cost: np.ndarray, tol: float = 1e-9) -> np.ndarray:
-    """2-opt and Or-opt on one open path ``[start, ..., end]`` until neither shortens it."""
-    p = np.asarray(p, np.int64)
-    while True:
-        p = _two_opt(p, cost, tol)
-        p, moved = _or_opt(p, cost, tol)
-        if not moved:
-            return p
+    """2-opt and Or-opt on one open path ``[start, ..., end]`` until neither shortens it
+    (``gridplan.kernels.open_path``, numba)."""
+    return _improve_path(np.asarray(p, np.int64), cost, float(tol))
 
 
 def _path_cost(p: np.ndarray, cost: np.ndarray) -> float:
     return float(cost[p[:-1], p[1:]].sum())
-
-
-def _best_relocation(paths, costs, worst, cost):
-    """``(score, total, q, i, gap)``: the best move of guard ``paths[worst][i]`` into gap ``gap``
-    of path ``q``, scored by the longer of the two new paths; None if there is no other path."""
-    p = paths[worst]
-    g = p[1:-1]
-    removal = cost[p[:-2], p[2:]] - cost[p[:-2], g] - cost[g, p[2:]]
-    new_worst = costs[worst] + removal
-    best = None
-    for q, path in enumerate(paths):
-        if q == worst:
-            continue
-        u, v = path[:-1], path[1:]
-        ins = cost[np.ix_(g, u)] + cost[np.ix_(g, v)] - cost[u, v][None, :]
-        gap = ins.argmin(axis=1)
-        new_q = costs[q] + ins[np.arange(len(g)), gap]
-        score = np.maximum(new_worst, new_q)
-        i = int(np.lexsort((new_worst + new_q, score))[0])
-        key = (float(score[i]), float(new_worst[i] + new_q[i]), q, i, int(gap[i]))
-        if best is None or key[:2] < best[:2]:
-            best = key
-    return best
-
-
-def _insert_without(path: np.ndarray, others: np.ndarray, cost: np.ndarray) -> np.ndarray:
-    """``(k, len(others))``: the cheapest insertion of each point of ``others`` into ``path``
-    with its guard ``i`` (``path[i + 1]``) taken out, for every ``i``."""
-    u, v = path[:-1], path[1:]
-    ins = cost[np.ix_(others, u)] + cost[np.ix_(others, v)] - cost[u, v][None, :]   # (b, gaps)
-    k = len(path) - 2
-    top = min(3, ins.shape[1])
-    gaps = np.argsort(ins, axis=1, kind="stable")[:, :top]                             # (b, top)
-    vals = np.take_along_axis(ins, gaps, axis=1)
-    i = np.arange(k)[:, None, None]
-    # the gaps next to guard i (i and i + 1) are gone; the first of the best three that is not
-    usable = (gaps[None] != i) & (gaps[None] != i + 1)
-    kept = np.where(usable, vals[None], np.inf).min(axis=2)                             # (k, b)
-    prev, nxt = path[:-2], path[2:]
-    joined = (cost[np.ix_(prev, others)] + cost[np.ix_(nxt, others)] - cost[prev, nxt][:, None])
-    return np.minimum(kept, joined)
-
-
-def _best_exchange(paths, costs, worst, cost):
-    """``(score, total, q, i, j)``: the best swap of guard ``i`` of the longest path with guard
-    ``j`` of path ``q``, each put in its cheapest place in the other path; None without a guard
-    elsewhere."""
-    p = paths[worst]
-    a = p[1:-1]
-    rem_a = cost[p[:-2], p[2:]] - cost[p[:-2], a] - cost[a, p[2:]]
-    best = None
-    for q, path in enumerate(paths):
-        if q == worst or len(path) < 3:
-            continue
-        b = path[1:-1]
-        rem_b = cost[path[:-2], path[2:]] - cost[path[:-2], b] - cost[b, path[2:]]
-        new_worst = costs[worst] + rem_a[:, None] + _insert_without(p, b, cost)
-        new_q = costs[q] + rem_b[None, :] + _insert_without(path, a, cost).T
-        score = np.maximum(new_worst, new_q)
-        flat = int(np.lexsort(((new_worst + new_q).ravel(), score.ravel()))[0])
-        i, j = divmod(flat, len(b))
-        key = (float(score.flat[flat]), float(new_worst.flat[flat] + new_q.flat[flat]), q, i, j)
-        if best is None or key[:2] < best[:2]:
-            best = key
-    return best
-
-
-def _tails(path: np.ndarray, end: int, cost: np.ndarray):
-    """``(acc, first, last)`` of a path ``[start, g_1 .. g_k, end]``: ``acc[t]`` the cost of
-    ``path[0..t]`` (``t <= k``), ``first[i]`` the first point after a cut after ``path[i]``
-    (``g_{i+1}``, or ``end``), ``last`` its last guard (``end`` when it has none)."""
-    k = len(path) - 2
-    inner = path[1:-1]
-    acc = np.concatenate([[0.0], np.cumsum(cost[path[:-2], path[1:-1]])])
-    return acc, np.append(inner, end), (inner[-1] if k else end)
-
-
-def _best_tail_exchange(paths, costs, worst, cost):
-    """``(score, total, q, i, j, flip_worst, flip_q)``: the best exchange of the tails (2-opt*)
-    of the longest path, cut after its point ``i``, and path ``q``, cut after point ``j``, each
-    tail driven to its new end forwards or reversed (``flip_*``)."""
-    p = paths[worst]
-    ka = len(p) - 2
-    acc_a, first_a, last_a = _tails(p, int(p[-1]), cost)
-    best = None
-    for q, r in enumerate(paths):
-        if q == worst:
-            continue
-        kb = len(r) - 2
-        acc_b, first_b, last_b = _tails(r, int(r[-1]), cost)
-        new_worst, flip_w = _joined(p[:ka + 1], acc_a[:ka + 1], r, acc_b, first_b, last_b, int(p[-1]), cost)
-        new_q, flip_q = _joined(r[:kb + 1], acc_b[:kb + 1], p, acc_a, first_a, last_a, int(r[-1]), cost)
-        new_q, flip_q = new_q.T, flip_q.T
-        score = np.maximum(new_worst, new_q)
-        flat = int(np.lexsort(((new_worst + new_q).ravel(), score.ravel()))[0])
-        i, j = divmod(flat, kb + 1)
-        key = (float(score.flat[flat]), float(new_worst.flat[flat] + new_q.flat[flat]), q, i, j,
-               bool(flip_w[i, j]), bool(flip_q[i, j]))
-        if best is None or key[:2] < best[:2]:
-            best = key
-    return best
-
-
-def _joined(heads, head_cost, other, other_acc, other_first, other_last, end, cost):
-    """``(cost, flipped)`` (len(heads), k_other + 1): each head (the path up to and including
-    ``heads[i]``) followed by the other path's tail after its point ``j``, to ``end``."""
-    k = len(other) - 2
-    tail = other_acc[k] - other_acc[np.minimum(np.arange(k + 1) + 1, k)]
-    has = np.arange(k + 1) < k
-    empty = head_cost[:, None] + cost[heads, end][:, None]
-    fwd = head_cost[:, None] + cost[np.ix_(heads, other_first[:k + 1])] + tail[None, :] + cost[other_last, end]
-    bwd = (head_cost[:, None] + cost[np.ix_(heads, np.full(k + 1, other_last))] + tail[None, :]
-           + cost[other_first[:k + 1], end][None, :])
-    best = np.where(has[None, :], np.minimum(fwd, bwd), empty)
-    return best, has[None, :] & (bwd < fwd)
 
 
 def _swap_tails(p, r, i, j, flip_p, flip_r):
@@ -263,30 +103,37 @@ def _cheapest_insert(path: np.ndarray, g: int, cost: np.ndarray) -> np.ndarray:
 
 
 def improve_open_routes(routes, cost: np.ndarray, starts, ends, *, max_moves: int = 10_000,
-                        tol: float = 1e-9) -> list[list[int]]:
+                        tol: float = 1e-9, touched=None) -> list[list[int]]:
     """Open routes improved for the MinMax objective on ``cost`` (symmetric, finite).
 
     Each path is 2-opted and Or-opted with its ends fixed; then, repeatedly, the better of the
     best relocation and the best exchange of a guard of the longest path with another path is
     applied if the longer of the two changed paths is shorter than the longest was, and both
     paths are improved again. Deterministic; each accepted move makes the sorted path costs
-    lexicographically smaller.
+    lexicographically smaller. ``touched``: the routes to improve first (None: all; the others
+    are taken as 2-opt and Or-opt optimal already).
 
     >>> xy = np.array([[0., 0], [0, 0], [5, 0], [-5, 0], [6, 0]])
     >>> c = np.linalg.norm(xy[:, None] - xy[None], axis=-1)
     >>> improve_open_routes([[2, 3, 4], []], c, [0, 1], [0, 1])
     [[2, 4], [3]]
     """
-    paths = [improve_path(np.array([s, *r, e], np.int64), cost, tol) for r, s, e in zip(routes, starts, ends)]
+    cost = np.ascontiguousarray(cost, np.float64)
+    paths = [np.array([s, *r, e], np.int64) for r, s, e in zip(routes, starts, ends)]
+    for k in range(len(paths)) if touched is None else touched:
+        paths[k] = improve_path(paths[k], cost, tol)
     costs = np.array([_path_cost(p, cost) for p in paths])
     for _ in range(max_moves):
         worst = int(costs.argmax())
         if len(paths[worst]) < 3 or len(paths) < 2:
             break
-        moves = [(m, kind) for kind, m in enumerate((_best_relocation(paths, costs, worst, cost),
-                                                     _best_exchange(paths, costs, worst, cost),
-                                                     _best_tail_exchange(paths, costs, worst, cost)))
-                 if m is not None]
+        flat = np.concatenate(paths)
+        offs = np.cumsum([0, *(len(p) for p in paths)]).astype(np.int64)
+        moves = [(move, kind) for kind, move in enumerate(
+            fn(flat, offs, costs, worst, cost) for fn in (best_relocation, best_exchange, best_tail_exchange))
+            if move[2] >= 0]
+        if not moves:
+            break
         move, kind = min(moves, key=lambda mk: (mk[0][:2], mk[1]))
         score, _, q, i, j = move[:5]
         if not score < costs[worst] - tol:
@@ -304,6 +151,68 @@ def improve_open_routes(routes, cost: np.ndarray, starts, ends, *, max_moves: in
             paths[k] = improve_path(paths[k], cost, tol)
             costs[k] = _path_cost(paths[k], cost)
     return [[int(g) for g in p[1:-1]] for p in paths]
+
+
+def _key(routes, cost, starts, ends, tol: float) -> tuple[float, float]:
+    """MinMax order of a solution: the longest route, then the total (rounded by ``tol``)."""
+    c = open_costs(routes, cost, starts, ends)
+    return round(float(c.max()) / tol) * tol, round(float(c.sum()) / tol) * tol
+
+
+def _recreate(routes, removed, cost, starts, ends) -> list[list[int]]:
+    """``removed`` put back one at a time, each where the longest route grows least (then
+    where the insertion is cheapest)."""
+    paths = [np.array([s, *r, e], np.int64) for r, s, e in zip(routes, starts, ends)]
+    costs = np.array([_path_cost(p, cost) for p in paths])
+    for g in removed:
+        best = None
+        for q, p in enumerate(paths):
+            u, v = p[:-1], p[1:]
+            ins = cost[u, g] + cost[g, v] - cost[u, v]
+            gap = int(ins.argmin())
+            others = np.delete(costs, q).max(initial=0.0)
+            key = (max(costs[q] + ins[gap], others), float(ins[gap]), q, gap)
+            if best is None or key < best:
+                best = key
+        _, delta, q, gap = best
+        paths[q] = np.concatenate([paths[q][:gap + 1], [g], paths[q][gap + 1:]])
+        costs[q] += delta
+    return [[int(g) for g in p[1:-1]] for p in paths]
+
+
+def ruin_and_recreate(routes, cost: np.ndarray, starts, ends, *, kicks: int, seed: int = 0,
+                      tol: float = 1e-9) -> list[list[int]]:
+    """``kicks`` rounds of: take the guards nearest to a random guard out of the best routes
+    (a tenth of the guards, 4 to ``RUIN_MAX``, or down to half that), put them back
+    (:func:`_recreate`), improve (:func:`improve_open_routes`); a round is kept when it
+    shortens the longest route (then the total). Same ``seed``, same routes.
+
+    >>> xy = np.array([[0., 0], [0, 0], [5, 0], [-5, 0], [6, 0], [-6, 0]])
+    >>> c = np.linalg.norm(xy[:, None] - xy[None], axis=-1)
+    >>> sorted(sorted(r) for r in ruin_and_recreate([[2, 3], [4, 5]], c, [0, 1], [0, 1], kicks=3))
+    [[2, 4], [3, 5]]
+    """
+    rng = np.random.default_rng(seed)
+    cost = np.ascontiguousarray(cost, np.float64)
+    best = improve_open_routes(routes, cost, starts, ends, tol=tol)
+    best_key = _key(best, cost, starts, ends, tol)
+    guards = np.array([g for r in best for g in r], np.int64)
+    if len(guards) < 2:
+        return best
+    high = int(np.clip(len(guards) // 10, min(4, len(guards) - 1), RUIN_MAX))
+    low = max(1, min(2, high), high // 2)
+    for _ in range(kicks):
+        centre = guards[rng.integers(len(guards))]
+        near = guards[np.argsort(cost[centre, guards], kind="stable")[:rng.integers(low, high + 1)]]
+        out = set(near.tolist())
+        kept = [[g for g in r if g not in out] for r in best]
+        candidate = _recreate(kept, rng.permutation(near).tolist(), cost, starts, ends)
+        touched = [q for q, (a, b) in enumerate(zip(best, candidate)) if a != b]
+        candidate = improve_open_routes(candidate, cost, starts, ends, tol=tol, touched=touched)
+        key = _key(candidate, cost, starts, ends, tol)
+        if key < best_key:
+            best, best_key = candidate, key
+    return best
 
 
 @dataclasses.dataclass(frozen=True)
@@ -340,11 +249,13 @@ def open_lower_bound(cost: np.ndarray, starts, ends, guards) -> float:
     return max(home, float(through.min(axis=0).max()))
 
 
-def solve_open(points_xy, cost: np.ndarray, starts, ends, guards, *, seeds=16, params=None) -> OpenRoutes:
+def solve_open(points_xy, cost: np.ndarray, starts, ends, guards, *, seeds=16, params=None,
+               kicks: int = 0) -> OpenRoutes:
     """MinMax open routes: robot ``r`` from point ``starts[r]`` to point ``ends[r]``, every
     point of ``guards`` visited once, on the symmetric finite ``cost`` (n, n) over ``points_xy``
     (n, 2). Closed routes on the pair matrix (``solve_minmax``, ``seeds`` SOM seeds, ``params``
-    its ``RoutingParams``), oriented and improved as open paths.
+    its ``RoutingParams``), oriented and improved as open paths, then ``kicks`` rounds of
+    :func:`ruin_and_recreate` (seeded by the first seed).
 
     >>> xy = np.array([[0., 0], [0, 0], [5, 0], [-5, 0], [6, 0]])
     >>> c = np.linalg.norm(xy[:, None] - xy[None], axis=-1)
@@ -370,7 +281,7 @@ def solve_open(points_xy, cost: np.ndarray, starts, ends, guards, *, seeds=16, p
                           seeds=seeds, distances=matrix, params=params)
     closed = [[guards[i - n_pairs] for i in route] for route in result.routes]
     oriented = [orient(r, cost, s, e) for r, s, e in zip(closed, starts, ends)]
-    routes = improve_open_routes(oriented, cost, starts, ends)
+    routes = ruin_and_recreate(oriented, cost, starts, ends, kicks=kicks, seed=int(result.seeds[0]))
     costs = open_costs(routes, cost, starts, ends)
     log.info("solve_open: %d guards, %d robots: pair-node routes %.4g, open %.4g (bound %.4g)",
              len(guards), len(starts), result.longest, costs.max(), bound)
