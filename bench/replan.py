@@ -5,7 +5,7 @@ Scenario: every robot has done a third of its stops (rounded down) when robot 1 
 
 - the independent check: ``gridplan.certify`` on the done and the re-planned guards gives the
   plan's own certified fraction, and every needed guard is on exactly one route;
-- the longest remaining route (m): ``gridplan replan`` (its defaults: 4 SOM seeds, 100
+- the longest remaining route (m): ``gridplan replan`` (its defaults: insertion, no SOM, 100
   ruin-and-recreate kicks) against a generous reference over the same guards and starts: the
   better of gridplan with ``--reference-seeds`` seeds and ``--reference-kicks`` kicks and
   OR-Tools' open-route model (each vehicle its own start and end, global span cost on the

@@ -110,7 +110,9 @@ def build_parser() -> argparse.ArgumentParser:
                                                      "whether it is available (README: Re-planning)")
     q.add_argument("--speed", dest="speed_mps", type=_number, help="robot speed in m/s (default: the plan's)")
     q.add_argument("--dwell", dest="dwell_s", type=_number, help="seconds at each sensing location (default: the plan's)")
-    q.add_argument("--routings", type=_integer, default=4, help="SOM routing seeds (default 4)")
+    q.add_argument("--routings", type=_integer, default=0,
+                   help="SOM routing seeds on the pair-node matrix, a second start for the open routes' search "
+                        "(default 0: routes built by insertion only, no JAX)")
     q.add_argument("--kicks", type=_integer, default=100, help="ruin-and-recreate rounds of the open routes (default 100)")
     q.add_argument("--seed", type=_integer, help="first routing seed (default: the plan's)")
     q.add_argument("--skip-unreachable", action="store_true",

@@ -35,9 +35,11 @@ from gridplan.covered import needed_guards
 from gridplan.errors import ParamError
 from gridplan.geodesic import distance_matrix
 from gridplan.params import PlanParams
-from gridplan.plan import _route_path, _to_world, polyline_length, prepare
+from gridplan.cleanup import map_cleanup
+from gridplan.maps import load_map
 from gridplan.progress import Progress, read_progress
 from gridplan.result import Plan, RobotRoute
+from gridplan.workspace import make_workspace
 from gridplan.routing import mission_costs, mission_time_s
 from gridplan.routing.open_routes import solve_open
 from gridplan.routing.params import RoutingParams
@@ -45,7 +47,7 @@ from gridplan.routing.params import RoutingParams
 log = logging.getLogger(__name__)
 
 LOWER_BOUND_KIND = "open_through"   # gridplan.routing.open_routes.open_lower_bound
-ROUTINGS = 4        # SOM seeds of a re-plan by default: the open routes' own search does the rest
+ROUTINGS = 0        # SOM seeds of a re-plan by default: none (docs/decisions.md, re-planning)
 KICKS = 100         # ruin-and-recreate rounds of a re-plan by default (gridplan.routing.open_routes)
 
 
@@ -66,8 +68,10 @@ def _workspace(plan: Plan, params: PlanParams):
     """The plan's map and workspace: its own, or made again from plan.json's map source."""
     if plan.workspace is not None:
         return plan.workspace.grid, plan.workspace
-    source = plan.grid if plan.grid is not None else plan.map_summary["source"]
-    grid, ws = prepare(source, params)
+    grid = plan.grid if plan.grid is not None else load_map(
+        plan.map_summary["source"], resolution_m=params.map.resolution_m, free_threshold=params.map.free_threshold)
+    ws = make_workspace(grid, depot_xy=params.start_xy, robot_radius_m=params.robot_radius_m,
+                        cleanup=map_cleanup(grid, params))
     if grid.shape != (plan.map_summary["height_px"], plan.map_summary["width_px"]):
         raise ParamError(f"{grid.source}: the map is {grid.shape[1]}x{grid.shape[0]} px, the plan's was "
                          f"{plan.map_summary['width_px']}x{plan.map_summary['height_px']}")
@@ -110,14 +114,15 @@ def _cell(grid, drive, xy, what: str, snap_px: int) -> tuple[int, int]:
 def _positions(plan: Plan, prog: Progress, grid, ws, drive, robots):
     """Each robot's current cell and its dock cell."""
     snap_px = int(np.ceil(ws.robot_radius_m / grid.resolution_m)) + 1
+    docks_rc = ws.docks_rc or (tuple(ws.depot_rc),) * len(plan.robots)
     starts, ends = [], []
     for k in robots:
         state, route = prog.robots[k], plan.robots[k]
-        end = _cell(grid, drive, plan.docks_xy[k], f"robot {k + 1}'s dock", snap_px)
+        end = _cell(grid, drive, grid.cell_to_world(docks_rc[k]), f"robot {k + 1}'s dock", snap_px)
         if state.at_xy is not None:
             start = _cell(grid, drive, state.at_xy, f"robot {k + 1} at", snap_px)
         elif state.at_guard is not None:
-            xy = plan.guards_xy[state.at_guard]
+            xy = grid.cell_to_world(plan.guards_rc[state.at_guard])      # the cell's centre, exactly
             start = _cell(grid, drive, xy, f"robot {k + 1} at guard {state.at_guard}", snap_px)
         elif state.at_dock or len(route.path_xy) == 0:
             start = end
@@ -227,7 +232,8 @@ def route_problem(problem: ReplanProblem, seeds, routing: RoutingParams,
         idx = [*group, *(n + a for a in group), *guards]
         g = len(group)
         res = solve_open(xy[idx], problem.costs[np.ix_(idx, idx)], range(g), range(g, 2 * g),
-                         range(2 * g, len(idx)), seeds=seeds, params=routing, kicks=kicks)
+                         range(2 * g, len(idx)), seeds=tuple(seeds) or 0, params=routing, kicks=kicks,
+                         kick_seed=problem.params.seed)
         bound = max(bound, res.lower_bound)
         for a, route in zip(group, res.routes):
             routes[a] = [problem.keep[idx[i] - 2 * n] for i in route]
@@ -239,7 +245,8 @@ def replan(plan, progress, params: PlanParams | None = None, *, routings: int = 
     """Re-plan ``plan`` (a ``Plan`` or a plan folder) after ``progress`` (a ``Progress``, a
     mapping or a YAML/JSON file, ``gridplan.progress``). ``params``: the plan's own by default
     (``speed_mps``, ``dwell_s``, ``seed`` and the routing stages are used); ``routings`` SOM
-    seeds from ``params.seed`` and ``kicks`` ruin-and-recreate rounds route the robots.
+    seeds from ``params.seed`` (0: no SOM, nor JAX; the routes built by insertion) and ``kicks``
+    ruin-and-recreate rounds route the robots.
     Returns a ``Plan`` whose ``replan`` says what was done, dropped, unreachable, remaining."""
     enable_default()                      # the persistent compilation cache, as gridplan.plan
     compiled_before = compile_seconds()
@@ -265,9 +272,8 @@ def replan(plan, progress, params: PlanParams | None = None, *, routings: int = 
             robots.append(RobotRoute((), np.vstack([here, here]), 0.0, 0.0 if timed else None, plan.docks_xy[k]))
             continue
         a = pb.available.index(k)
-        path = _to_world(grid, _route_path(pb.geodesic, [a, *(point_of[g] for g in routes[a]), n + a]))
-        path = np.vstack([path, path]) if len(path) == 1 else path
-        length_m = polyline_length(path)
+        path = _path_xy(grid, pb.geodesic, [a, *(point_of[g] for g in routes[a]), n + a])
+        length_m = float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
         time_s = (mission_time_s(length_m, len(routes[a]), speed_mps=params.speed_mps, dwell_s=params.dwell_s)
                   if timed else None)
         robots.append(RobotRoute(tuple(routes[a]), path, length_m, time_s, plan.docks_xy[k]))
@@ -322,6 +328,16 @@ def _certificate(plan: Plan, grid, ws, seen: np.ndarray, guards_rc: np.ndarray, 
     if plan.raw_unseen_rc is not None:
         return out, plan.raw_unseen_rc
     return out, (np.zeros((0, 2), np.int64) if plan.certificate.get("raw_unseen_cells") == 0 else None)
+
+
+def _path_xy(grid, geo, points) -> np.ndarray:
+    """The world polyline (at least two points) through ``points`` of ``geo``: its pieces
+    ``geo.path(i, j)`` joined, (row, col) corners to (x, y) as ``gridplan.plan`` does."""
+    pieces = [geo.path(a, b) for a, b in zip(points[:-1], points[1:])]
+    rc = np.concatenate([pieces[0]] + [p[1:] for p in pieces[1:]], axis=0)
+    x0, y0, _ = grid.origin
+    xy = np.stack([x0 + rc[:, 1] * grid.resolution_m, y0 + (grid.shape[0] - rc[:, 0]) * grid.resolution_m], axis=1)
+    return np.vstack([xy, xy]) if len(xy) == 1 else xy
 
 
 def _unavailable_xy(plan: Plan, prog: Progress, k: int):

@@ -62,12 +62,13 @@ def test_pair_node_route_is_the_mean_of_both_orientations(seed):
     assert n == len(guards) + 2
 
 
+@pytest.mark.parametrize("som_seeds", [0, 2])
 @pytest.mark.parametrize("seed,n_guards", [(s, n) for s in range(8) for n in (5, 7)])
-def test_solve_open_matches_brute_force(seed, n_guards):
-    """Two robots, up to 7 guards: every guard visited once, costs exact, the longest route
-    optimal (enumerated) and never below the lower bound."""
+def test_solve_open_matches_brute_force(seed, n_guards, som_seeds):
+    """Two robots, up to 7 guards, with and without the SOM start on the pair-node matrix: every
+    guard visited once, costs exact, the longest route optimal (enumerated), above the bound."""
     xy, cost, starts, ends, guards = _instance(seed, n_guards)
-    res = solve_open(xy, cost, starts, ends, guards, seeds=2, kicks=30)
+    res = solve_open(xy, cost, starts, ends, guards, seeds=som_seeds, kicks=30)
     assert sorted(g for r in res.routes for g in r) == guards
     assert np.allclose(res.costs, open_costs(res.routes, cost, starts, ends))
     optimum = brute_force_two(cost, starts, ends, guards)
@@ -111,4 +112,5 @@ def test_lower_bound_counts_the_drive_home():
     cost = np.linalg.norm(xy[:, None] - xy[None], axis=-1)
     assert open_lower_bound(cost, [0, 2], [1, 3], [4]) == pytest.approx(20.0)
     res = solve_open(xy, cost, [0, 2], [1, 3], [4], seeds=1)
-    assert res.longest == pytest.approx(20.0) and res.routes[0] == (4,)
+    # either robot keeps the longest at 20 m; the one driving home past the guard adds nothing to the total
+    assert res.longest == pytest.approx(20.0) and res.routes == ((), (4,))

@@ -250,12 +250,14 @@ def open_lower_bound(cost: np.ndarray, starts, ends, guards) -> float:
 
 
 def solve_open(points_xy, cost: np.ndarray, starts, ends, guards, *, seeds=16, params=None,
-               kicks: int = 0) -> OpenRoutes:
+               kicks: int = 0, kick_seed: int | None = None) -> OpenRoutes:
     """MinMax open routes: robot ``r`` from point ``starts[r]`` to point ``ends[r]``, every
     point of ``guards`` visited once, on the symmetric finite ``cost`` (n, n) over ``points_xy``
-    (n, 2). Closed routes on the pair matrix (``solve_minmax``, ``seeds`` SOM seeds, ``params``
-    its ``RoutingParams``), oriented and improved as open paths, then ``kicks`` rounds of
-    :func:`ruin_and_recreate` (seeded by the first seed).
+    (n, 2). Two starts, each improved as open paths (:func:`improve_open_routes`): the guards
+    inserted farthest first (:func:`_recreate`) and the closed routes on the pair matrix
+    (``solve_minmax``, ``seeds`` SOM seeds, ``params`` its ``RoutingParams``; ``seeds=0``:
+    none), oriented; the better one then gets ``kicks`` rounds of :func:`ruin_and_recreate`
+    (seeded by ``kick_seed``, by default the first SOM seed).
 
     >>> xy = np.array([[0., 0], [0, 0], [5, 0], [-5, 0], [6, 0]])
     >>> c = np.linalg.norm(xy[:, None] - xy[None], axis=-1)
@@ -272,17 +274,28 @@ def solve_open(points_xy, cost: np.ndarray, starts, ends, guards, *, seeds=16, p
     bound = open_lower_bound(cost, starts, ends, guards)
     if not guards:
         return OpenRoutes(tuple(() for _ in starts), open_costs([[]] * len(starts), cost, starts, ends), bound, 0.0)
-    matrix, robot_node = pair_matrix(cost, starts, ends, guards)
-    n_pairs = int(robot_node.max()) + 1
-    pair_xy = np.zeros((n_pairs, 2))
-    for r, node in enumerate(robot_node):
-        pair_xy[node] = (xy[starts[r]] + xy[ends[r]]) / 2
-    result = solve_minmax(np.vstack([pair_xy, xy[guards]]), depot=robot_node.tolist(), m=len(starts),
-                          seeds=seeds, distances=matrix, params=params)
-    closed = [[guards[i - n_pairs] for i in route] for route in result.routes]
-    oriented = [orient(r, cost, s, e) for r, s, e in zip(closed, starts, ends)]
-    routes = ruin_and_recreate(oriented, cost, starts, ends, kicks=kicks, seed=int(result.seeds[0]))
+    # by insertion: the farthest guards first, each where the longest route grows least
+    far = np.asarray(cost, float)[np.ix_(starts, guards)].min(axis=0)
+    first = _recreate([[] for _ in starts], [guards[i] for i in np.argsort(-far, kind="stable")],
+                      cost, starts, ends)
+    first = improve_open_routes(first, cost, starts, ends)
+    closed_longest, note, seed = float("nan"), "", 0
+    if seeds != 0:
+        matrix, robot_node = pair_matrix(cost, starts, ends, guards)
+        n_pairs = int(robot_node.max()) + 1
+        pair_xy = np.zeros((n_pairs, 2))
+        for r, node in enumerate(robot_node):
+            pair_xy[node] = (xy[starts[r]] + xy[ends[r]]) / 2
+        result = solve_minmax(np.vstack([pair_xy, xy[guards]]), depot=robot_node.tolist(), m=len(starts),
+                              seeds=seeds, distances=matrix, params=params)
+        closed = [[guards[i - n_pairs] for i in route] for route in result.routes]
+        som = improve_open_routes([orient(r, cost, s, e) for r, s, e in zip(closed, starts, ends)],
+                                  cost, starts, ends)
+        if _key(som, cost, starts, ends, 1e-9) <= _key(first, cost, starts, ends, 1e-9):
+            first = som
+        closed_longest, note, seed = float(result.longest), result.note, int(result.seeds[0])
+    routes = ruin_and_recreate(first, cost, starts, ends, kicks=kicks, seed=seed if kick_seed is None else kick_seed)
     costs = open_costs(routes, cost, starts, ends)
     log.info("solve_open: %d guards, %d robots: pair-node routes %.4g, open %.4g (bound %.4g)",
-             len(guards), len(starts), result.longest, costs.max(), bound)
-    return OpenRoutes(tuple(tuple(r) for r in routes), costs, bound, float(result.longest), result.note)
+             len(guards), len(starts), closed_longest, costs.max(), bound)
+    return OpenRoutes(tuple(tuple(r) for r in routes), costs, bound, closed_longest, note)
