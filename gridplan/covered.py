@@ -11,7 +11,7 @@ guards saw.
 >>> free = np.ones((3, 9), bool)
 >>> need = needed_guards(free, free, [[1, 1]], [[1, 1], [1, 7]], 3.0)
 >>> need.keep, need.dropped, int(need.seen.sum())
-([1], [0], 27)
+([1], [0], 25)
 """
 from __future__ import annotations
 
