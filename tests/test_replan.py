@@ -15,7 +15,6 @@ from gridplan.params import PlanParams
 from gridplan.plan import plan as make_plan
 from gridplan.progress import parse_progress
 from gridplan.replan import open_problem, plan_params, replan
-from gridplan.result import Plan
 from gridplan.routing.open_routes import open_cost
 
 RES_M = 0.1
