@@ -51,7 +51,7 @@ _EXPORTS = {
 }
 
 
-__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS, also={"plan"})
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS, also={"plan", "replan"})
 
 
 class _Package(types.ModuleType):
@@ -65,6 +65,15 @@ class _Package(types.ModuleType):
 
     @plan.setter
     def plan(self, value):
+        pass
+
+    @property
+    def replan(self):
+        """``gridplan.replan.replan``, the same way (a plan re-planned after its progress)."""
+        return importlib.import_module("gridplan.replan").replan
+
+    @replan.setter
+    def replan(self, value):
         pass
 
 
@@ -103,6 +112,7 @@ __all__ = [
     "place",
     "plan",
     "plan_building",
+    "replan",
     "save_map",
     "solve_minmax",
     "visibility_windows",

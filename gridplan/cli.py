@@ -5,6 +5,7 @@
     gridplan sweep SWEEP.yaml [--results DIR] [--workers 2] [--scheduler tcp://host:port]
     gridplan report RESULTS_DIR [--out DIR]
     gridplan view PLAN_DIR [--map MAP]
+    gridplan replan PLAN_DIR --progress PROGRESS --out DIR [--speed V] [--dwell S]
 
 Bad input ends with one line naming the problem on stderr, exit status 2, and no files.
 """
@@ -12,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import dataclasses
 import logging
 import os
 import sys
@@ -122,6 +124,23 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--workers", type=_integer, default=2, help="local worker processes (default 2)")
     s.add_argument("--scheduler", help="Dask scheduler address, e.g. tcp://127.0.0.1:8786")
     s.add_argument("--quiet", action="store_true")
+
+    q = sub.add_parser("replan", help="re-plan a saved plan's remaining stops from where the robots are")
+    q.add_argument("plan_dir", help="folder of the plan (its plan.json)")
+    q.add_argument("--progress", required=True, help="YAML or JSON: per robot the stops done, where it is, "
+                                                     "whether it is available (README: Re-planning)")
+    q.add_argument("--speed", dest="speed_mps", type=_number, help="robot speed in m/s (default: the plan's)")
+    q.add_argument("--dwell", dest="dwell_s", type=_number, help="seconds at each sensing location (default: the plan's)")
+    q.add_argument("--routings", type=_integer, default=0,
+                   help="SOM routing seeds on the pair-node matrix, a second start for the open routes' search "
+                        "(default 0: routes built by insertion only, no JAX)")
+    q.add_argument("--kicks", type=_integer, default=100, help="ruin-and-recreate rounds of the open routes (default 100)")
+    q.add_argument("--seed", type=_integer, help="first routing seed (default: the plan's)")
+    q.add_argument("--skip-unreachable", action="store_true",
+                   help="plan the guards that can be reached and list the others (default: an error)")
+    q.add_argument("--out", required=True, help="output folder for the re-plan")
+    q.add_argument("--format", default=",".join(_formats()), help="as for plan")
+    q.add_argument("--quiet", action="store_true", help="no summary")
 
     r = sub.add_parser("report", help="the paper's Tables 1-4 from a sweep's results")
     r.add_argument("results_dir")
@@ -478,6 +497,32 @@ def _region_lines(ws) -> list[str]:
     return lines
 
 
+def _cmd_replan(args) -> int:
+    with _signals_held():           # jaxlib, OpenCV, matplotlib: as in plan
+        from gridplan.outputs import FORMATS, atomic_write, render_files
+        from gridplan.replan import plan_params, replan, summary
+        from gridplan.result import Plan
+
+    formats = tuple(f.strip() for f in args.format.split(",") if f.strip())
+    unknown = sorted(set(formats) - set(FORMATS))
+    if unknown:
+        raise GridplanError(f"unknown output format {unknown[0]!r}; known: {', '.join(FORMATS)}")
+    plan = Plan.load(args.plan_dir)
+    overrides = {k: getattr(args, k) for k in ("speed_mps", "dwell_s", "seed") if getattr(args, k) is not None}
+    params = plan_params(plan).replace(**overrides) if overrides else None
+    result = replan(plan, args.progress, params, routings=args.routings, kicks=args.kicks,
+                    skip_unreachable=args.skip_unreachable)
+    result = dataclasses.replace(result, replan=result.replan | {"from": str(args.plan_dir)})
+    with _signals_held():
+        files = render_files(result, formats)
+    for name, data in files.items():
+        atomic_write(Path(args.out) / name, data)
+    if not args.quiet:
+        print(summary(result))
+        print(f"wrote      {args.out}/ ({', '.join(files)})")
+    return 0
+
+
 def _cmd_sweep(args) -> int:
     with _signals_held():
         from gridplan.sweep import SweepSpec, run_sweep
@@ -609,10 +654,11 @@ def _run(argv=None) -> int:
     try:
         args = build_parser().parse_args(argv)
         commands = {"plan": _cmd_plan, "info": _cmd_info, "sweep": _cmd_sweep, "report": _cmd_report,
-                    "view": _cmd_view}
+                    "view": _cmd_view,
+                    "replan": _cmd_replan}
         status = commands[args.command](args)
         _check_signals()
-        if argv is None and args.command in ("plan", "info", "view"):
+        if argv is None and args.command in ("plan", "info", "view", "replan"):
             _leave(status)
         return status
     except GridplanError as exc:
@@ -652,7 +698,7 @@ def _leave(status: int) -> None:
 def _command_of(argv) -> str | None:
     """The subcommand named on the command line (for messages), or None."""
     words = sys.argv[1:] if argv is None else list(argv)
-    return next((w for w in words if w in ("plan", "info", "sweep", "report", "view")), None)
+    return next((w for w in words if w in ("plan", "info", "sweep", "report", "view", "replan")), None)
 
 
 if __name__ == "__main__":

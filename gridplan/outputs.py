@@ -26,10 +26,12 @@ runs[{placement_seed, routing_seed, guards, longest_paper_m, longest_m, longest_
 longest_s}], note, zones`` (null without zone files, else ``{keepout_cells, keepout_m2,
 keepout_target_cells, cut_off_cells, cut_off_m2, ignore_cells, ignore_m2,
 ignored_reachable_cells, files[{source, kind (keepout | ignore), format (nav2_mask | geojson |
-image), cells, m2}]}``, ``gridplan.zones``). Under a time objective (``objective.kind ==
-"time"``) ``time_s`` is each robot's driving time plus its dwell, the bound, the gap and the runs' ``*_s`` are in seconds,
-longest_s}], note, warnings[str, ...]``. Under a time objective (``objective.kind == "time"``) ``time_s`` is each
-robot's driving time plus its dwell, the bound, the gap and the runs' ``*_s`` are in seconds,
+image), cells, m2}]}``, ``gridplan.zones``), ``warnings[str, ...]`` and, for a re-plan
+(``gridplan.replan``), ``replan{from, progress, done, remaining, covered, unreachable,
+unavailable, starts[{robot, x, y}]}`` (guard ids; a robot's path then starts at its position in
+``starts``; unavailable robots have no waypoints file). Under a time objective
+(``objective.kind == "time"``) ``time_s`` is each robot's driving time plus its dwell, the
+bound, the gap and the runs' ``*_s`` are in seconds,
 and ``lower_bound_m``, ``longest_paper_m`` and the runs' ``*_m`` are null; otherwise
 ``time_s`` is null. ``start`` is robot 1's dock; ``dock`` is each robot's own.
 
@@ -193,6 +195,7 @@ def plan_to_dict(plan) -> dict:
         "note": plan.note,
         "zones": plan.zones,
         "warnings": list(plan.warnings),
+        **({"replan": plan.replan} if plan.replan is not None else {}),
     }
 
 
@@ -211,7 +214,9 @@ def routes_csv(plan) -> bytes:
     writer.writerow(["robot", "order", "x", "y", "guard"])
     idle: dict = {}     # an idle robot's two rows (dock, dock): its dock formatted once (100000 robots)
     for k, (route, dock) in enumerate(zip(plan.robots, plan.docks_xy)):
-        if not route.guards:
+        if not _active(plan, k):
+            continue
+        if not route.guards and plan.replan is None:
             if dock not in idle:
                 idle[dock] = f"{round(float(dock[0]), 4)},{round(float(dock[1]), 4)},"
             buf.write(f"{k + 1},0,{idle[dock]}\n{k + 1},1,{idle[dock]}\n")
@@ -219,10 +224,20 @@ def routes_csv(plan) -> bytes:
         stops = [None, *route.guards, None]
         rows = []
         for order, g in enumerate(stops):
-            x, y = dock if g is None else plan.guards_xy[g]
+            x, y = _route_start(plan, k) if g is None and order == 0 else dock if g is None else plan.guards_xy[g]
             rows.append([k + 1, order, round(float(x), 4), round(float(y), 4), "" if g is None else g])
         writer.writerows(rows)
     return buf.getvalue().encode()
+
+
+def _active(plan, robot: int) -> bool:
+    """False for a robot a re-plan left out (``replan.unavailable``, numbered from 1)."""
+    return plan.replan is None or robot + 1 not in plan.replan.get("unavailable", ())
+
+
+def _route_start(plan, robot: int):
+    """Where a robot's route starts: its dock, or after a re-plan its position then."""
+    return plan.robots[robot].path_xy[0] if plan.replan is not None else plan.docks_xy[robot]
 
 
 def runs_csv(plan) -> bytes:
@@ -328,8 +343,8 @@ def render_files(plan, formats=FORMATS) -> dict[str, bytes]:
     if "geojson" in formats:
         files["routes.geojson"] = routes_geojson(plan)
     if "nav2" in formats:       # an idle robot has no mission: no file (remove_stale_waypoints)
-        for k, route in enumerate(plan.robots):
-            if route.guards:
+        for k, route in enumerate(plan.robots):     # a re-plan's robot away from its dock drives home
+            if _active(plan, k) and (route.guards or plan.replan is not None):
                 files[f"waypoints_robot{k + 1}.yaml"] = nav2_waypoints(plan, k)
     pictures = _figure_bytes(plan, [fmt for fmt in ("png", "svg") if fmt in formats])
     files.update({f"plan.{fmt}": data for fmt, data in pictures.items()})

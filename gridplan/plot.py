@@ -14,6 +14,8 @@ SPECK_RGB = (0.85, 0.2, 0.85)       # blocked specks the clean-up made transpare
 RAW_UNSEEN_RGB = (0.9, 0.1, 0.1)    # reachable free cells the guards do not see on the raw map
 IGNORE_RGB = (0.78, 0.78, 0.78)     # ignore zones: cells that need not be seen (gridplan.zones)
 KEEPOUT_RGB = (0.6, 0.0, 0.0)       # the hatching and outline of keepout zones
+DONE_RGB = (0.55, 0.55, 0.55)       # a re-plan's done stops
+COVERED_RGB = (0.85, 0.85, 0.85)    # a re-plan's guards that the done stops' view made needless
 SAVE_DPI = 150                      # the dpi of plan.png (``gridplan.outputs``)
 MAP_PX_PER_FIGURE_PX = 2            # the map layer has at most this many pixels per figure pixel
 
@@ -176,6 +178,8 @@ def plot_plan(plan, ax=None):
                     markeredgecolor="black", markeredgewidth=0.4, zorder=5)
     if n_idle:
         ax.plot([], [], linestyle="none", label=f"{n_idle} robot{'s' if n_idle > 1 else ''} idle at the dock")
+    if getattr(plan, "replan", None):
+        _replan_marks(ax, plan)
     ax.plot([], [], "o", color="white", markeredgecolor="black", label=f"{len(plan.guards_xy)} guards")
     docks = np.array(sorted(set(plan.docks_xy), key=plan.docks_xy.index), dtype=float).reshape(-1, 2)
     ax.plot(docks[:, 0], docks[:, 1], marker="*", markersize=16, color="gold", markeredgecolor="black",
@@ -203,6 +207,20 @@ def plot_keepout(grid, keepout, ax) -> None:
     ax.contour(xs, ys, padded, levels=[0.5], colors=[KEEPOUT_RGB], linewidths=0.8, zorder=3)
     ax.fill([], [], facecolor="none", edgecolor=KEEPOUT_RGB, hatch="////", linewidth=0.8,
             label=f"keepout ({int(np.count_nonzero(keepout))} cells)")
+
+
+def _replan_marks(ax, plan) -> None:
+    """A re-plan's done stops grey, the guards their view made needless light grey, and each
+    available robot's position (where its route starts) a triangle."""
+    info = plan.replan
+    for key, colour, label in (("done", DONE_RGB, "done"), ("covered", COVERED_RGB, "seen by done stops")):
+        g = np.asarray(info.get(key, []), dtype=int)
+        if len(g):
+            ax.plot(plan.guards_xy[g, 0], plan.guards_xy[g, 1], "o", color=colour, markersize=4,
+                    markeredgecolor="dimgrey", markeredgewidth=0.4, label=f"{len(g)} {label}", zorder=5)
+    here = np.array([[s["x"], s["y"]] for s in info.get("starts", [])], dtype=float).reshape(-1, 2)
+    ax.plot(here[:, 0], here[:, 1], "^", color="white", markeredgecolor="black", markersize=8,
+            linestyle="none", label="robots now", zorder=6)
 
 
 def _objective_title(plan) -> str:

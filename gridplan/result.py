@@ -87,6 +87,8 @@ class Plan:
     # what the plan likely leaves out that the user expects covered, each with what to do (gridplan.alerts)
     warnings: tuple[str, ...] = ()
     routing: dict = dataclasses.field(default_factory=dict)   # time_limit_s, stopped_by, search_iterations
+    # a re-plan's plan.json ``replan`` section (``gridplan.replan``): None for a plan from scratch
+    replan: dict | None = None
 
     @property
     def longest_m(self) -> float:
@@ -168,6 +170,7 @@ class Plan:
             version=data["version"],
             zones=data.get("zones"),
             routing=data.get("routing", {}),
+            replan=data.get("replan"),
         )
 
     def plot(self, ax=None):
