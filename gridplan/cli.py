@@ -364,10 +364,10 @@ def _cmd_plan(args) -> int:
                     resolution_m=params.map.resolution_m, free_threshold=params.map.free_threshold)
     check_sizes(grid, params)       # absurd sizes answered before JAX loads (gridplan.limits)
     with _signals_held():    # jaxlib's C++ start-up aborts the process if a signal's exception crosses it
-        from gridplan.numba_cache import FIRST_RUN_NOTE, kernel_state
+        from gridplan.numba_cache import FIRST_RUN_NOTE, PLAN_MODULES, kernel_state
         from gridplan.plan import plan as run_plan
 
-        if not args.quiet and not kernel_state().complete:
+        if not args.quiet and not kernel_state(PLAN_MODULES).complete:
             print(f"gridplan: {FIRST_RUN_NOTE}", file=sys.stderr, flush=True)
 
     result = run_plan(grid, params, progress=not args.quiet and sys.stderr.isatty())

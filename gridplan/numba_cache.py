@@ -1,5 +1,5 @@
 """Whether numba's CPU kernels are compiled already: numba compiles each cached kernel once
-after an install (about 30 s on a 2-core machine) and keeps it beside its source
+after an install (about 40 s on a 2-core machine) and keeps it beside its source
 (``kernels/__pycache__``, or ``$NUMBA_CACHE_DIR``); this module reads numba's own index of
 that cache, so that the command can say so before a first plan instead of seeming to hang.
 
@@ -22,7 +22,11 @@ import time
 # that the list names every one of them)
 CACHED_MODULES = ("exact", "gridpath", "minmax_ls", "open_moves", "open_path", "ruin_recreate", "som_numba",
                   "tsp", "two_opt", "visibility_numba")
-FIRST_RUN_NOTE = "compiling the CPU kernels once after install (numba), about 30 s; later runs start at once"
+# those a plan compiles (the open-route kernels are the re-plan's): a default plan on an empty
+# cache leaves every kernel of these compiled (measured), so the first-run line is said once
+PLAN_MODULES = tuple(m for m in CACHED_MODULES if not m.startswith("open_"))
+FIRST_RUN_NOTE = ("compiling the CPU kernels once after install (numba), about 40 s on 2 cores; "
+                  "later runs start at once")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -41,15 +45,15 @@ class KernelState:
         if self.complete:
             return f"CPU kernels compiled ({self.total} numba kernels cached)"
         return (f"CPU kernels not yet compiled ({self.compiled} of {self.total} numba kernels cached; "
-                "the first plan compiles them, about 30 s)")
+                "the first plan compiles them, about 40 s)")
 
 
-def cached_kernels() -> list:
-    """Every numba dispatcher with an on-disk cache in the kernel modules (one per function)."""
+def cached_kernels(modules=CACHED_MODULES) -> list:
+    """Every numba dispatcher with an on-disk cache in the kernel ``modules`` (one per function)."""
     from numba.core.registry import CPUDispatcher
 
     kernels = []
-    for name in CACHED_MODULES:
+    for name in modules:
         module = importlib.import_module(f"gridplan.kernels.{name}")
         for value in vars(module).values():
             if isinstance(value, CPUDispatcher) and value._cache.__class__.__name__ != "NullCache" \
@@ -58,9 +62,10 @@ def cached_kernels() -> list:
     return kernels
 
 
-def kernel_state() -> KernelState:
-    """The compiled / total count of the cached numba kernels (reads numba's cache index)."""
-    kernels = cached_kernels()
+def kernel_state(modules=CACHED_MODULES) -> KernelState:
+    """The compiled / total count of the cached numba kernels of ``modules`` (reads numba's
+    cache index); ``PLAN_MODULES``: those a plan needs."""
+    kernels = cached_kernels(modules)
     compiled = sum(1 for k in kernels if _has_compiled_signature(k))
     return KernelState(compiled, len(kernels))
 

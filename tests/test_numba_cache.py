@@ -38,19 +38,19 @@ def test_version_says_whether_the_kernels_are_compiled(tmp_path):
                          env=os.environ | {"NUMBA_CACHE_DIR": str(tmp_path)})
     assert out.returncode == 0, out.stderr
     assert re.fullmatch(r"gridplan \d+\.\d+\.\d+; CPU kernels not yet compiled \(0 of \d+ numba kernels "
-                        r"cached; the first plan compiles them, about 30 s\)\n", out.stdout)
+                        r"cached; the first plan compiles them, about 40 s\)\n", out.stdout)
 
 
 def test_a_first_plan_says_it_compiles_before_it_starts(tmp_path, capsys, monkeypatch):
     free = np.pad(np.ones((30, 40), np.uint8) * 255, 1)
     import cv2
     cv2.imwrite(str(tmp_path / "room.png"), free)
-    monkeypatch.setattr(numba_cache, "kernel_state", lambda: KernelState(3, 32))
+    monkeypatch.setattr(numba_cache, "kernel_state", lambda modules: KernelState(3, 32))
     args = ["plan", str(tmp_path / "room.png"), "--resolution", "0.1", "--range", "2", "--robots", "1",
             "--routings", "1", "--out", str(tmp_path / "out"), "--format", "json"]
     assert cli.main(args) == 0
     err = capsys.readouterr().err
     assert err.startswith(f"gridplan: {numba_cache.FIRST_RUN_NOTE}\n")
-    monkeypatch.setattr(numba_cache, "kernel_state", lambda: KernelState(32, 32))
+    monkeypatch.setattr(numba_cache, "kernel_state", lambda modules: KernelState(32, 32))
     assert cli.main(args) == 0
     assert numba_cache.FIRST_RUN_NOTE not in capsys.readouterr().err
