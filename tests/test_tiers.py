@@ -11,8 +11,12 @@ TESTS = Path(__file__).resolve().parent
 def test_every_slow_entry_names_a_test_function():
     missing = []
     for entry in sorted(SLOW_TESTS):
-        file, name = entry.split("::")
+        file, _, name = entry.partition("::")
         path = TESTS / file
+        if not name:            # a whole module
+            if not path.exists():
+                missing.append(entry)
+            continue
         names = {n.name for n in ast.walk(ast.parse(path.read_text()))
                  if isinstance(n, ast.FunctionDef)} if path.exists() else set()
         if name not in names:
