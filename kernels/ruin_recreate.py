@@ -21,6 +21,8 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from gridplan.kernels.minmax_ls import _length  # route s's closed length at its dock (one kernel for both)
+
 _JIT = dict(cache=True, nogil=True)
 _NONE = np.int64(-1)
 _FIRST = np.int64(0)
@@ -54,18 +56,6 @@ def _reindex(R, size, s, route_of, index, start):
     for i in range(start, size[s]):
         route_of[R[s, i]] = s
         index[R[s, i]] = i
-
-
-@nb.njit(**_JIT)
-def _length(R, size, s, D, docks):
-    k = size[s]
-    if k == 0:
-        return 0.0
-    d = docks[s]
-    total = D[d, R[s, 0]]
-    for i in range(k - 1):
-        total += D[R[s, i], R[s, i + 1]]
-    return total + D[R[s, k - 1], d]
 
 
 @nb.njit(**_JIT)
