@@ -296,7 +296,24 @@ def _routing_lines(plan) -> list[str]:
     limit = "no limit" if r["time_limit_s"] is None else f"limit {r['time_limit_s']:g} s"
     search = (f"search {r['stopped_by']} after {r['search_iterations']} iterations"
               if plan.params.get("search", {}).get("enabled", True) else "search off")
-    return [f"routing    {search} ({limit}): {phases}"]
+    return [f"routing    {search} ({limit})" + (f": {phases}" if phases else "")]
+
+
+def _file_list(names) -> str:
+    """The files written, the robots' waypoint files counted in one entry when there are many.
+
+    >>> _file_list(["plan.json", *(f"waypoints_robot{k}.yaml" for k in range(1, 9)), "plan.png"])
+    'plan.json, waypoints_robot1..8.yaml (8 files), plan.png'
+    """
+    names = list(names)
+    waypoints = [n for n in names if n.startswith("waypoints_robot")]
+    if len(waypoints) <= 4:
+        return ", ".join(names)
+    first = names.index(waypoints[0])
+    rest = [n for n in names if not n.startswith("waypoints_robot")]
+    entry = (f"{waypoints[0].removesuffix('.yaml')}..{waypoints[-1].removeprefix('waypoints_robot')} "
+             f"({len(waypoints)} files)")
+    return ", ".join([*rest[:first], entry, *rest[first:]])
 
 
 def _objective_lines(plan) -> list[str]:
@@ -385,7 +402,7 @@ def _cmd_plan(args) -> int:
     remove_stale_waypoints(out, files)
     if not args.quiet:
         print(_summary(result))
-        print(f"wrote      {out}/ ({', '.join(files)})")
+        print(f"wrote      {out}/ ({_file_list(files)})")
         if mask_files:
             print(f"wrote      keepout mask {', '.join(str(p) for p in mask_files)}")
     for line in result.warnings if args.quiet else ():
