@@ -51,14 +51,16 @@ def euclidean(xy: np.ndarray) -> np.ndarray:
     return np.linalg.norm(xy[:, None] - xy[None], axis=-1)
 
 
-def ortools_minmax(dist: np.ndarray, m: int, depot, time_s: float) -> tuple[float, int]:
+def ortools_minmax(dist: np.ndarray, m: int, depot, time_s: float, ends=None) -> tuple[float, int]:
     """OR-Tools MinMax routing (span cost on a distance dimension, GLS); (longest, robots used).
-    ``depot``: one node, or one start (= end) node per vehicle (OR-Tools' multi-depot model)."""
+    ``depot``: one node, or one start (= end) node per vehicle (OR-Tools' multi-depot model);
+    ``ends``: one end node per vehicle for open routes (None: each ends at its start)."""
     from ortools.constraint_solver import pywrapcp, routing_enums_pb2
 
     scaled = np.rint(dist * 1000).astype(np.int64)
     docks = [int(depot)] * m if np.ndim(depot) == 0 else [int(d) for d in depot]
-    manager = pywrapcp.RoutingIndexManager(len(dist), m, docks, docks)
+    ends = docks if ends is None else [int(e) for e in ends]
+    manager = pywrapcp.RoutingIndexManager(len(dist), m, docks, ends)
     routing = pywrapcp.RoutingModel(manager)
     cb = routing.RegisterTransitCallback(
         lambda i, j: int(scaled[manager.IndexToNode(i), manager.IndexToNode(j)]))
@@ -76,7 +78,7 @@ def ortools_minmax(dist: np.ndarray, m: int, depot, time_s: float) -> tuple[floa
         while not routing.IsEnd(i):
             tour.append(manager.IndexToNode(i))
             i = solution.Value(routing.NextVar(i))
-        tour.append(docks[v])
+        tour.append(ends[v])
         lengths.append(float(dist[tour[:-1], tour[1:]].sum()))
     return max(lengths), sum(1 for x in lengths if x > 0)
 

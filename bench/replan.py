@@ -37,6 +37,7 @@ from gridplan.plan import plan as make_plan
 from gridplan.replan import open_problem, replan
 from gridplan.result import Plan
 from gridplan.routing.open_routes import open_cost
+from mtsp import ortools_minmax  # bench/ helper; the script's folder is on sys.path
 
 ROOT = Path(__file__).resolve().parents[1]
 FAILED = 0          # robot 1 stops
@@ -82,32 +83,8 @@ def naive_longest(plan: Plan, progress: dict, problem) -> float:
 
 def ortools_open(problem, time_s: float) -> float:
     """OR-Tools' MinMax open routes (start and end per vehicle) on the problem's costs."""
-    from ortools.constraint_solver import pywrapcp, routing_enums_pb2
-
     n = len(problem.available)
-    cost = problem.costs
-    scaled = np.rint(cost * 1000).astype(np.int64)
-    manager = pywrapcp.RoutingIndexManager(len(cost), n, list(range(n)), list(range(n, 2 * n)))
-    routing = pywrapcp.RoutingModel(manager)
-    cb = routing.RegisterTransitCallback(lambda i, j: int(scaled[manager.IndexToNode(i), manager.IndexToNode(j)]))
-    routing.SetArcCostEvaluatorOfAllVehicles(cb)
-    routing.AddDimension(cb, 0, int(scaled.sum()), True, "Distance")
-    routing.GetDimensionOrDie("Distance").SetGlobalSpanCostCoefficient(100)
-    search = pywrapcp.DefaultRoutingSearchParameters()
-    search.first_solution_strategy = routing_enums_pb2.FirstSolutionStrategy.PATH_CHEAPEST_ARC
-    search.local_search_metaheuristic = routing_enums_pb2.LocalSearchMetaheuristic.GUIDED_LOCAL_SEARCH
-    search.time_limit.FromMilliseconds(int(time_s * 1000))
-    solution = routing.SolveWithParameters(search)
-    longest = 0.0
-    for v in range(n):
-        i, path = routing.Start(v), []
-        while True:
-            path.append(manager.IndexToNode(i))
-            if routing.IsEnd(i):
-                break
-            i = solution.Value(routing.NextVar(i))
-        longest = max(longest, float(cost[path[:-1], path[1:]].sum()))
-    return longest
+    return ortools_minmax(problem.costs, n, list(range(n)), time_s, ends=range(n, 2 * n))[0]
 
 
 def process_seconds(folder: Path, progress: Path, runs: int) -> float | None:
