@@ -1,5 +1,4 @@
 """The routing time budget and the anytime ruin-and-recreate search (issue 24)."""
-import itertools
 import time
 
 import numpy as np
@@ -12,6 +11,7 @@ from gridplan.routing.local_search import route_length
 from gridplan.routing.params import SearchParams
 from gridplan.routing.route_first import score
 from gridplan.routing.search import ruin_recreate
+from test_solve_minmax import _brute_force_minmax  # the exact MinMax optimum by enumeration
 
 # what the search may overrun its deadline by: one chunk (search.CHUNK_S) and the copy-out,
 # with room for a loaded 2-core machine
@@ -24,19 +24,6 @@ def _dist(xy):
 
 def _valid(routes, n, docks=(0,)):
     return sorted(g for r in routes for g in r) == [i for i in range(n) if i not in docks]
-
-
-def _brute_force(d, m):
-    guards = range(1, len(d))
-    tsp = {}
-
-    def best(sub):
-        if sub not in tsp:
-            tsp[sub] = min((route_length(p, d, 0) for p in itertools.permutations(sub)), default=0.0)
-        return tsp[sub]
-
-    return min(max(best(tuple(g for g, lab in zip(guards, labels) if lab == r)) for r in range(m))
-               for labels in itertools.product(range(m), repeat=len(d) - 1))
 
 
 def test_a_tiny_budget_ends_the_search_on_time_with_valid_routes():
@@ -74,7 +61,7 @@ def test_the_search_alone_reaches_the_brute_force_optimum(instance):
     xy = np.random.default_rng(20 + instance).random((7, 2))
     d = _dist(xy)
     out = ruin_recreate([list(range(1, 7)), []], d, 0, SearchParams())
-    assert max(route_length(r, d, 0) for r in out.routes) == pytest.approx(_brute_force(d, 2))
+    assert max(route_length(r, d, 0) for r in out.routes) == pytest.approx(_brute_force_minmax(d, 2))
 
 
 # the shapes of test_solve_minmax.py's SOM runs (20 points, m = 3, 4 seeds): no new JAX compilation
