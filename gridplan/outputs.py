@@ -49,6 +49,7 @@ building's number or null, the free area left out and the exterior's part of it)
 """
 from __future__ import annotations
 
+import contextlib
 import csv
 import io
 import json
@@ -298,18 +299,14 @@ def nav2_waypoints(plan, robot: int) -> bytes:
                      sort_keys=False).encode()
 
 
-def _figure_bytes(plan, formats) -> dict[str, bytes]:
-    """``plan.plot`` drawn once, saved in each of ``formats`` (``png``, ``svg``): the map layer
-    at the resolution the figure shows (``gridplan.plot.plot_map``), the tight bounding box
-    found once (with the map image hidden: it lies inside the axes) for every format."""
-    if not formats:
-        return {}
+@contextlib.contextmanager
+def plan_figure(plan):
+    """``(fig, ax, bbox)``: ``plan.plot`` drawn once, and the tight bounding box its files are
+    saved with (found with the map image hidden: it lies inside the axes); closed on exit."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
-    from gridplan.plot import SAVE_DPI
 
     fig, ax = plt.subplots(figsize=(10, 10 * plan.map_summary["height_px"] / max(plan.map_summary["width_px"], 1) + 0.8))
     try:
@@ -321,14 +318,26 @@ def _figure_bytes(plan, formats) -> dict[str, bytes]:
         bbox = fig.get_tightbbox().padded(matplotlib.rcParams["savefig.pad_inches"])
         for im in images:
             im.set_visible(True)
-        saved = {}
+        yield fig, ax, bbox
+    finally:
+        plt.close(fig)
+
+
+def _figure_bytes(plan, formats) -> dict[str, bytes]:
+    """``plan.plot`` drawn once (:func:`plan_figure`), saved in each of ``formats`` (``png``,
+    ``svg``): the map layer at the resolution the figure shows (``gridplan.plot.plot_map``),
+    one bounding box for every format."""
+    if not formats:
+        return {}
+    from gridplan.plot import SAVE_DPI
+
+    saved = {}
+    with plan_figure(plan) as (fig, _, bbox):
         for fmt in formats:
             buf = io.BytesIO()
             fig.savefig(buf, format=fmt, dpi=SAVE_DPI, bbox_inches=bbox)
             saved[fmt] = buf.getvalue()
-        return saved
-    finally:
-        plt.close(fig)
+    return saved
 
 
 def render_files(plan, formats=FORMATS) -> dict[str, bytes]:

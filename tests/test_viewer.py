@@ -245,32 +245,20 @@ def test_zooming_out_shows_the_overview_and_in_the_full_resolution(page):
 
 
 def _png_transform(plan):
-    """plan.png's figure made as ``gridplan.outputs`` makes it: the world -> pixel transform of
-    its axes in the saved image (pixels from the top left) and the image's size."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    """plan.png's figure as ``gridplan.outputs`` makes it (``plan_figure``): the world -> pixel
+    transform of its axes in the saved image (pixels from the top left) and the image's bytes."""
+    from gridplan.outputs import plan_figure
     from gridplan.plot import SAVE_DPI
 
-    fig, ax = plt.subplots(figsize=(10, 10 * plan.map_summary["height_px"] / plan.map_summary["width_px"] + 0.8))
-    plan.plot(ax=ax)
-    images = ax.get_images()
-    for im in images:
-        im.set_visible(False)
-    fig.draw_without_rendering()
-    bbox = fig.get_tightbbox().padded(matplotlib.rcParams["savefig.pad_inches"])
-    for im in images:
-        im.set_visible(True)
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=SAVE_DPI, bbox_inches=bbox)
+    with plan_figure(plan) as (fig, ax, bbox):
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=SAVE_DPI, bbox_inches=bbox)
+        transform, dpi = ax.transData.frozen(), fig.dpi
 
     def to_pixels(xy):
-        d = ax.transData.transform(np.asarray(xy, dtype=float)) / fig.dpi
+        d = transform.transform(np.asarray(xy, dtype=float)) / dpi
         return np.stack([(d[:, 0] - bbox.x0) * SAVE_DPI, (bbox.y1 - d[:, 1]) * SAVE_DPI], axis=1)
 
-    plt.close(fig)
     return to_pixels, buf.getvalue()
 
 
