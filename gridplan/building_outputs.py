@@ -27,8 +27,7 @@ import numpy as np
 import yaml
 
 from gridplan._version import __version__
-from gridplan.errors import GridplanError
-from gridplan.outputs import _csv, _round, _rounded
+from gridplan.outputs import _csv, _round, _rounded, check_formats
 
 FORMATS = ("json", "csv", "geojson", "nav2", "png")
 SCHEMA = "gridplan.building/1"
@@ -208,9 +207,7 @@ def _safe(name: str) -> str:
 
 def render_building_files(plan, formats=FORMATS) -> dict[str, bytes]:
     """Every output file of a building plan, by name, rendered in memory (plan.json always)."""
-    unknown = sorted(set(formats) - set(FORMATS))
-    if unknown:
-        raise GridplanError(f"unknown output format {unknown[0]!r} for a building; known: {', '.join(FORMATS)}")
+    check_formats(formats, FORMATS, " for a building")
     files = {"plan.json": json.dumps(building_to_dict(plan), indent=1).encode()}
     if "csv" in formats:
         files["routes.csv"] = building_routes_csv(plan)

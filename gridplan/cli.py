@@ -353,20 +353,22 @@ def _zones_line(zones: dict) -> str:
             f"reachable cells not targets)")
 
 
+def _output_formats(args) -> tuple[str, ...]:
+    """``--format``'s comma-separated names, each known (``gridplan.outputs.check_formats``)."""
+    from gridplan.outputs import check_formats
+
+    return check_formats(f.strip() for f in args.format.split(",") if f.strip())
+
+
 def _cmd_plan(args) -> int:
     with _signals_held():           # OpenCV's and NumPy's extensions load here
         from gridplan.limits import check_sizes
         from gridplan.maps import default_map_path, load_map
-        from gridplan.outputs import FORMATS, atomic_write, remove_stale_waypoints, render_files
+        from gridplan.outputs import atomic_write, remove_stale_waypoints, render_files
         from gridplan.zones import keepout_mask_files, mask_paths
 
     params = _plan_params(args)
-    formats = tuple(f.strip() for f in args.format.split(",") if f.strip())
-    if args.no_html:
-        formats = tuple(f for f in formats if f != "html")
-    unknown = sorted(set(formats) - set(FORMATS))
-    if unknown:
-        raise GridplanError(f"unknown output format {unknown[0]!r}; known: {', '.join(FORMATS)}")
+    formats = tuple(f for f in _output_formats(args) if not (args.no_html and f == "html"))
     out = _out_dir(args, args.map)
     if args.map is not None and _is_building_file(args.map):
         from gridplan.building_cli import plan_building_command
@@ -516,14 +518,11 @@ def _region_lines(ws) -> list[str]:
 
 def _cmd_replan(args) -> int:
     with _signals_held():           # jaxlib, OpenCV, matplotlib: as in plan
-        from gridplan.outputs import FORMATS, atomic_write, render_files
+        from gridplan.outputs import atomic_write, render_files
         from gridplan.replan import plan_params, replan, summary
         from gridplan.result import Plan
 
-    formats = tuple(f.strip() for f in args.format.split(",") if f.strip())
-    unknown = sorted(set(formats) - set(FORMATS))
-    if unknown:
-        raise GridplanError(f"unknown output format {unknown[0]!r}; known: {', '.join(FORMATS)}")
+    formats = _output_formats(args)
     plan = Plan.load(args.plan_dir)
     overrides = {k: getattr(args, k) for k in ("speed_mps", "dwell_s", "seed") if getattr(args, k) is not None}
     params = plan_params(plan).replace(**overrides) if overrides else None

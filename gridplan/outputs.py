@@ -340,11 +340,19 @@ def _figure_bytes(plan, formats) -> dict[str, bytes]:
     return saved
 
 
+def check_formats(formats, known=FORMATS, of: str = "") -> tuple[str, ...]:
+    """``formats`` as a tuple, or a GridplanError naming the first one not in ``known``
+    (``of``: what they are for, in the message)."""
+    formats = tuple(formats)
+    unknown = sorted(set(formats) - set(known))
+    if unknown:
+        raise GridplanError(f"unknown output format {unknown[0]!r}{of}; known: {', '.join(known)}")
+    return formats
+
+
 def render_files(plan, formats=FORMATS) -> dict[str, bytes]:
     """Every output file of a plan, by name, rendered in memory."""
-    unknown = sorted(set(formats) - set(FORMATS))
-    if unknown:
-        raise GridplanError(f"unknown output format {unknown[0]!r}; known: {', '.join(FORMATS)}")
+    check_formats(formats)
     data = plan_to_dict(plan)
     files = {"plan.json": plan_json(data), "runs.csv": runs_csv(plan)}
     if "csv" in formats:
