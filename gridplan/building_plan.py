@@ -313,7 +313,7 @@ class _Graph:
         steps = [("walk", f, lp, self.nodes[a][2])]
         while a != b:
             n = int(self.conn_next[a, b])
-            (ca, fa, la), (cn, fn, ln) = self.nodes[a], self.nodes[n]
+            (ca, fa, la), (_, fn, ln) = self.nodes[a], self.nodes[n]
             steps.append(("walk", fa, la, ln) if fa == fn else ("ride", ca, fa, fn))
             a = n
         steps.append(("walk", g, self.nodes[b][2], lq))

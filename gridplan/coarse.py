@@ -28,12 +28,12 @@ import dataclasses
 import logging
 import math
 
-import cv2
 import numpy as np
 
 from gridplan.errors import ParamError
 from gridplan.maps import GridMap
 from gridplan.placement._state import WindowGeometry
+from gridplan.regions import component_of
 from gridplan.workspace import Workspace, distance_to_wall_m
 
 log = logging.getLogger(__name__)
@@ -157,20 +157,14 @@ def make_coarse(ws: Workspace, k: int) -> CoarsePlan:
             f"{ws.grid.source}: the start {ws.depot_xy} sees no planning cell of {shell.cell_m:g} m "
             f"in a straight line; use a smaller cell_m")
     depot = (int(depot[0]), int(depot[1]))
-    reachable = _component_of(grid_c.free, depot)
-    cspace = _component_of(cspace_all, depot)
+    reachable = component_of(grid_c.free, depot)
+    cspace = component_of(cspace_all, depot)
     distance = distance_to_wall_m(grid_c)
     targets, sight = reachable & downsample_all(ws.targets, k), downsample_all(ws.sight_free, k)
     for array in (reachable, cspace, distance, targets, sight):
         array.setflags(write=False)
     # no clean-up of its own: the fine certificate judges the raw map
     return CoarsePlan(k, ws, Workspace(grid_c, depot, reachable, cspace, ws.robot_radius_m, distance, targets, sight))
-
-
-def _component_of(mask: np.ndarray, rc) -> np.ndarray:
-    _, labels = cv2.connectedComponents(np.ascontiguousarray(mask).view(np.uint8), connectivity=8,
-                                        ltype=cv2.CV_32S)
-    return labels == labels[rc]
 
 
 # --- distances through the planning grid ----------------------------------------------------

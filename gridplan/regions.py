@@ -38,6 +38,13 @@ BUILDING_MIN_M2 = 4.0
 KINDS = ("interior", "exterior", "free")
 
 
+
+def component_of(mask: np.ndarray, rc) -> np.ndarray:
+    """The 8-connected component of ``mask`` that holds cell ``rc`` (bool, same shape)."""
+    _, labels = cv2.connectedComponents(np.ascontiguousarray(mask).view(np.uint8), connectivity=8,
+                                        ltype=cv2.CV_32S)
+    return labels == labels[rc]
+
 @dataclasses.dataclass(frozen=True)
 class Region:
     """One free region: its number, kind (``KINDS``), size, and its cell farthest from any

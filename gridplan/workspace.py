@@ -20,7 +20,7 @@ import numpy as np
 from gridplan.cleanup import CleanMap
 from gridplan.errors import MapError, ParamError
 from gridplan.maps import GridMap
-from gridplan.regions import Regions, label_regions
+from gridplan.regions import Regions, component_of, label_regions
 from gridplan.zones import Zones, check_start, keepout_clearance_m, reachable_cells, zone_targets
 
 log = logging.getLogger(__name__)
@@ -175,8 +175,8 @@ def make_workspace(grid: GridMap, depot_xy=None, robot_radius_m: float = 0.0, cl
     else:
         depot_rc = _depot_cell(grid, depot_xy, fits, clearance_m, radius_m, "start 1" if several else "depot_xy",
                                zones, keepout_m)
-    reachable = _component_of(grid.free, depot_rc) if zones is None else reachable_cells(zones, grid.free, depot_rc)
-    cspace = _component_of(fits & reachable, depot_rc)
+    reachable = component_of(grid.free, depot_rc) if zones is None else reachable_cells(zones, grid.free, depot_rc)
+    cspace = component_of(fits & reachable, depot_rc)
     docks_rc = None
     if several:
         docks_rc = tuple(_dock_cell(grid, xy, k, fits, clearance_m, radius_m, cspace, docks_xy[0], zones, keepout_m)
@@ -264,10 +264,4 @@ def _cleaned_targets(target_free: np.ndarray, depot_rc: tuple[int, int]) -> np.n
     if not target_free[depot_rc]:
         cells = np.argwhere(target_free)
         depot_rc = tuple(cells[int(np.argmin(((cells - np.asarray(depot_rc)) ** 2).sum(axis=1)))])
-    return _component_of(target_free, depot_rc)
-
-
-def _component_of(mask: np.ndarray, rc: tuple[int, int]) -> np.ndarray:
-    """The 8-connected component of `mask` that holds cell `rc` (bool, same shape)."""
-    _, labels = cv2.connectedComponents(mask.view(np.uint8), connectivity=8, ltype=cv2.CV_32S)
-    return labels == labels[rc]
+    return component_of(target_free, depot_rc)

@@ -39,6 +39,7 @@ import yaml
 
 from gridplan.errors import MapError, ParamError
 from gridplan.maps import GridMap, _grey_and_alpha, _read_image, read_ros_yaml, ros_occupancy
+from gridplan.regions import component_of
 
 log = logging.getLogger(__name__)
 
@@ -344,8 +345,8 @@ def check_start(zones: Zones, rc: tuple[int, int], clearance_m: float, radius_m:
 def reachable_cells(zones: Zones, free: np.ndarray, depot_rc: tuple[int, int]) -> np.ndarray:
     """The depot's 8-connected component of the free cells outside the keepout, with the
     keepout cells joined to it (seen from outside); what lies beyond the keepout is cut off."""
-    drivable = _component_of(free & ~zones.keepout, depot_rc)
-    return _component_of(drivable | (free & zones.keepout), depot_rc)
+    drivable = component_of(free & ~zones.keepout, depot_rc)
+    return component_of(drivable | (free & zones.keepout), depot_rc)
 
 
 def zone_targets(zones: Zones, targets: np.ndarray, source: str, depot_xy) -> np.ndarray:
@@ -362,18 +363,12 @@ def zone_targets(zones: Zones, targets: np.ndarray, source: str, depot_xy) -> np
     return kept
 
 
-def _component_of(mask: np.ndarray, rc) -> np.ndarray:
-    _, labels = cv2.connectedComponents(np.ascontiguousarray(mask).view(np.uint8), connectivity=8,
-                                        ltype=cv2.CV_32S)
-    return labels == labels[rc]
-
-
 def zones_summary(ws) -> dict:
     """plan.json ``zones`` of a workspace with zones: the cells and square metres of each kind,
     the keepout cells still to be seen, the reachable cells the ignore zones take out of the
     targets, the free cells the keepout cuts off from the start, and each file's figures."""
     zones, res2 = ws.zones, ws.grid.resolution_m ** 2
-    raw = _component_of(ws.grid.free, ws.depot_rc)
+    raw = component_of(ws.grid.free, ws.depot_rc)
     keep_reach = zones.keepout & ws.reachable
     cut_off = int(np.count_nonzero(raw & ~ws.reachable))
     n_keepout, n_ignore = int(np.count_nonzero(zones.keepout)), int(np.count_nonzero(zones.ignore))
