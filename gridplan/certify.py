@@ -213,6 +213,51 @@ def _march_window(free: np.ndarray, guard_rc, range_px: float) -> np.ndarray:
     return window
 
 
+class ExactSight:
+    """The exact relation on one sight mask, prepared once (the padded mask, or the segment
+    march's tables from ``MARCH_MIN_RADIUS_PX`` on): :meth:`seen` answers, for one guard, which
+    cells of a mask it sees.
+
+    >>> sight = ExactSight(np.ones((3, 5), bool), 2.0)
+    >>> sight.seen(np.ones((3, 5), bool), (1, 0)).tolist()
+    [[0, 0], [0, 1], [1, 0], [1, 1], [1, 2], [2, 0], [2, 1]]
+    """
+
+    def __init__(self, free, range_px: float):
+        self.free = np.asarray(free, bool)
+        self.range_px = range_px
+        self.R = int(np.floor(range_px))
+        self.in_range = _in_range(range_px)
+        if self.R >= MARCH_MIN_RADIUS_PX:  # segment march: no O(R^3) offset table
+            self.skip, self.skip_t = pad_blocked(self.free)
+        else:
+            self.padded = np.pad(self.free, self.R + 1, constant_values=False)
+
+    def seen(self, todo: np.ndarray, guard_rc, claims: np.ndarray | None = None) -> np.ndarray:
+        """(k, 2) cells of ``todo`` (bool (H, W), free cells) within range of the free cell
+        ``guard_rc`` that it sees exactly, in row-major order; ``claims`` ((2R+1, 2R+1) bool
+        about the guard) keeps only the cells it marks."""
+        R, (H, W) = self.R, todo.shape
+        size = 2 * R + 1
+        gr, gc = int(guard_rc[0]), int(guard_rc[1])
+        r0, c0 = gr - R, gc - R
+        rs, cs = max(r0, 0), max(c0, 0)
+        re, ce = min(r0 + size, H), min(c0 + size, W)
+        local = np.zeros((size, size), dtype=bool)
+        local[rs - r0 : re - r0, cs - c0 : ce - c0] = todo[rs:re, cs:ce]
+        local &= self.in_range if claims is None else claims & self.in_range
+        flat = np.flatnonzero(local.ravel())
+        if len(flat) == 0:
+            return np.zeros((0, 2), np.int64)
+        if R >= MARCH_MIN_RADIUS_PX:
+            seen = _march_seen(self.skip, self.skip_t, (gr, gc), np.stack([r0 + flat // size, c0 + flat % size], 1))
+        else:
+            seen = segments_from(self.padded, gr + R + 1, gc + R + 1,
+                                 np.stack([gr + 1 + flat // size, gc + 1 + flat % size], 1))
+        hit = flat[seen]
+        return np.stack([r0 + hit // size, c0 + hit % size], axis=1)
+
+
 @dataclass(frozen=True)
 class Certificate:
     """What the exact definition says the guards see of the targets."""
@@ -240,40 +285,17 @@ def certify(free, targets, guards_rc, range_px: float, *, claimed_windows=None) 
     free = np.asarray(free, bool)
     targets = np.asarray(targets, bool) & free
     guards = np.asarray(guards_rc, dtype=np.int64).reshape(-1, 2)
-    R = int(np.floor(range_px))
-    H, W = free.shape
-    size = 2 * R + 1
-    in_range_mask = _in_range(range_px)
-    if R >= MARCH_MIN_RADIUS_PX:  # segment march: no O(R^3) offset table
-        skip, skip_t = pad_blocked(free)
-    else:
-        padded = np.pad(free, R + 1, constant_values=False)
+    sight = ExactSight(free, range_px)
     todo = targets.copy()
 
     def sweep(claims_of):
-        for i, (gr, gc) in enumerate(guards):
-            r0, c0 = gr - R, gc - R
-            rs, cs = max(r0, 0), max(c0, 0)
-            re, ce = min(r0 + size, H), min(c0 + size, W)
-            local = np.zeros((size, size), dtype=bool)
-            local[rs - r0 : re - r0, cs - c0 : ce - c0] = todo[rs:re, cs:ce]
-            local &= claims_of(i)
-            flat = np.flatnonzero(local.ravel())
-            if len(flat) == 0:
-                continue
-            flat = flat[in_range_mask.ravel()[flat]]
-            if R >= MARCH_MIN_RADIUS_PX:
-                seen = _march_seen(skip, skip_t, (gr, gc), np.stack([r0 + flat // size, c0 + flat % size], 1))
-            else:
-                seen = segments_from(padded, gr + R + 1, gc + R + 1,
-                                     np.stack([gr + 1 + flat // size, gc + 1 + flat % size], 1))
-            hit = flat[seen]
-            todo[r0 + hit // size, c0 + hit % size] = False
+        for i, guard in enumerate(guards):
+            hit = sight.seen(todo, guard, claims_of(i))
+            todo[hit[:, 0], hit[:, 1]] = False
 
-    in_range = in_range_mask
     if claimed_windows is not None:
         sweep(lambda i: claimed_windows[i])
-    sweep(lambda i: in_range)
+    sweep(lambda i: None)
     n_targets = int(targets.sum())
     unseen = np.argwhere(todo)
     return Certificate(n_targets, n_targets - len(unseen), unseen)
