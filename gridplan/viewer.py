@@ -174,6 +174,7 @@ def page_data(plan, plan_json: dict) -> dict:
                     f"{cert.get('raw_fraction', cert['fraction']):.2%}",
                     f"longest route {plan.longest_m:.1f} m, total {plan.total_m:.1f} m"
                     + ("" if plan.longest_s is None else f", longest mission {plan.longest_s / 60:.1f} min")],
+        "warnings": list(plan.warnings),        # gridplan.alerts: shown above everything else
         "guard_floors": ([g.get("floor") for g in plan_json["guards"]]
                          if any("floor" in g for g in plan_json["guards"]) else None),
         "floors": plan_json.get("floors"),

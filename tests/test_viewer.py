@@ -369,3 +369,23 @@ def test_view_names_a_missing_or_wrong_map_and_writes_nothing(plan_dir, tmp_path
     with pytest.raises(MapError, match="px map"):
         write_page(tmp_path, default_map_path().with_name("B.yaml"))
     assert not (tmp_path / "plan.html").exists()
+
+
+def test_the_plans_warnings_head_the_page(browser, plan_dir, loaded, tmp_path):
+    """Every line of ``Plan.warnings`` (``gridplan.alerts``) is on the page, before the figures."""
+    import dataclasses
+
+    from selenium.webdriver.common.by import By
+
+    from gridplan.viewer import render_html
+
+    warned = dataclasses.replace(loaded, warnings=("the guards see only 0.5 of the raw map", "second"))
+    data = json.loads((plan_dir / "plan.json").read_text())
+    page = tmp_path / "plan.html"
+    page.write_bytes(render_html(warned, data))
+    _open(browser, page)
+    rows = [e.text for e in browser.find_elements(By.CSS_SELECTOR, "#summary div")]
+    assert rows[:2] == ["warning: the guards see only 0.5 of the raw map", "warning: second"]
+    assert rows[2].startswith("coverage ") and len(browser.find_elements(By.CSS_SELECTOR, "#summary .warning")) == 2
+    _open(browser, plan_dir / "plan.html")          # map A's own plan warns of nothing
+    assert not browser.find_elements(By.CSS_SELECTOR, "#summary .warning")

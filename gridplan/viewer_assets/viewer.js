@@ -288,6 +288,11 @@
     return box;
   }
   $("title").textContent = data.title;
+  for (const line of data.warnings || []) {
+    const row = $("summary").appendChild(document.createElement("div"));
+    row.className = "warning";
+    row.textContent = `warning: ${line}`;
+  }
   for (const line of data.summary) $("summary").appendChild(document.createElement("div")).textContent = line;
   const layerBox = $("layers");
   const layerRows = RASTERS.map((name) => {
