@@ -22,6 +22,7 @@ Each figure is the median of ``--repeats`` runs; the targets of issue 18 are pri
     python bench/plan.py                              # map A
     python bench/plan.py --cases A houseexpo --repeats 3 --write
     python bench/plan.py --cases houseexpo --first
+    python bench/plan.py --large --repeats 1          # issue 25: office200, willow, houseexpo, Plan.save
 """
 from __future__ import annotations
 
@@ -46,7 +47,7 @@ CASES = {  # name: (map, resolution, range, robots, routings, target s warm, col
 }
 
 CLI_CHILD = """
-import json, sys, time
+import json, resource, sys, time
 import gridplan.cli, gridplan.outputs, importlib
 P = importlib.import_module("gridplan.plan")
 stamps = {"imported": time.time()}
@@ -55,6 +56,8 @@ def plan(*a, **k):
     result = real_plan(*a, **k)
     stamps["planned"] = time.time()
     stamps["timings"] = result.timings_s
+    stamps["guards"] = len(result.guards_rc)
+    stamps["longest_m"] = max((r.length_m for r in result.robots), default=0.0)
     return result
 def render(*a, **k):
     stamps["render"] = time.time()
@@ -62,6 +65,7 @@ def render(*a, **k):
 def write(*a, **k):  # the last file written is the end of the command's work
     real_write(*a, **k)
     stamps["done"] = time.time()
+    stamps["rss_gib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024 ** 2
     open(STAMPS, "w").write(json.dumps(stamps))
 P.plan, gridplan.outputs.render_files, gridplan.outputs.atomic_write = plan, render, write
 STAMPS = sys.argv.pop(1)
@@ -69,20 +73,22 @@ sys.exit(gridplan.cli.main())   # argv None: the program as the gridplan script 
 """
 
 API_CHILD = """
-import importlib, json, sys, time
+import importlib, json, resource, sys, time
 import gridplan
 from gridplan.params import MapParams, PlanParams
 importlib.import_module("gridplan.plan")   # what gridplan.plan(...) imports first, as start-up
 imported = time.time()
 a = json.loads(sys.argv[2])
-params = PlanParams(range_m=a["range"], robots=a["robots"], routings=a["routings"],
-                    map=MapParams(resolution_m=a["resolution"]))
+params = PlanParams(range_m=a["range"], robots=a["robots"], map=MapParams(resolution_m=a["resolution"]),
+                    **({"routings": a["routings"]} if a.get("routings") else {}))
 plan = gridplan.plan(a["map"], params)
 planned = time.time()
 plan.save(a["out"])
 done = time.time()
-open(sys.argv[1], "w").write(json.dumps({"imported": imported, "planned": planned, "render": planned,
-                                         "done": done, "timings": plan.timings_s}))
+open(sys.argv[1], "w").write(json.dumps({
+    "imported": imported, "planned": planned, "render": planned, "done": done, "timings": plan.timings_s,
+    "guards": len(plan.guards_rc), "longest_m": max((r.length_m for r in plan.robots), default=0.0),
+    "rss_gib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024 ** 2}))
 """
 
 IN_PROCESS = """
@@ -107,7 +113,8 @@ def _case(name: str) -> dict:
 
 def _cli_args(case: dict, out: str) -> list[str]:
     args = ["plan", case["map"], "--range", str(case["range"]), "--robots", str(case["robots"]),
-            "--routings", str(case["routings"]), "--quiet", "--out", out]
+            "--quiet", "--out", out]
+    args += ["--routings", str(case["routings"])] if case.get("routings") else []
     return args + (["--resolution", str(case["resolution"])] if case["resolution"] else [])
 
 
@@ -130,7 +137,8 @@ def run_process(case: dict, cache_dir: str, api: bool = False, numba_dir: str | 
     compile_s = s["timings"].get("compile_s", 0.0)
     return {"wall": ended - launched, "start-up": s["imported"] - launched, "compile": compile_s,
             "plan": s["planned"] - s["imported"] - compile_s, "outputs": s["done"] - s["render"],
-            "exit": ended - s["done"], "plan total_s": s["timings"]["total_s"]}
+            "exit": ended - s["done"], "plan total_s": s["timings"]["total_s"], "stages": s["timings"],
+            "guards": s["guards"], "longest_m": s["longest_m"], "rss_gib": s["rss_gib"]}
 
 
 def second_plan(case: dict) -> dict:
@@ -138,6 +146,54 @@ def second_plan(case: dict) -> dict:
     if done.returncode != 0:
         sys.exit(f"in-process plan failed: {done.stderr.strip()[-2000:]}")
     return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+# issue 25's rows: (map or None for the generated 200 m office, resolution, range, robots,
+# main at c79fd0c (the issue's figures: wall s, or Plan.save s), target s)
+LARGE = {
+    "office200": (None, None, 5.0, 8, 97.7, 30.0),
+    "willow": (SHARED / "ros" / "willow-full-0.05.pgm", 0.05, 5.0, 4, 32.0, 15.0),
+    "houseexpo": (SHARED / "houseexpo" / "1eb932a28c3b80449c06b59a35fbf549.png", 0.01, 3.0, 4, 24.4, 12.0),
+}
+SAVE_TODAY_S, SAVE_TARGET_S = 2.72, 1.5
+
+
+def office200_map(folder: str) -> str:
+    """The generated 200 x 200 m office of ``bench/scale.py`` (4000^2 at 0.05 m) as a ROS map."""
+    from scale import office   # bench/ helper
+
+    from gridplan.maps import save_map
+
+    return str(save_map(office(200.0), Path(folder) / "office200.yaml"))
+
+
+def large_floors(repeats: int) -> None:
+    """Issue 25's four rows: each map planned by a ``gridplan plan --quiet`` process (the user's
+    own, warm compile cache), stage times, peak memory, guards, longest route; HouseExpo's
+    ``Plan.save`` from a library process."""
+    cache = os.environ.get("GRIDPLAN_CACHE_DIR") or str(Path.home() / ".cache" / "gridplan-bench")
+    print("Large floors (issue 25): one `gridplan plan --quiet` process each, warm compile cache; medians of "
+          f"{repeats}; today: main at c79fd0c, from the issue.")
+    print("| case | wall s | today s | target s (ratio) | map | placement | distances | routing | outputs | "
+          "peak GiB | guards | longest m |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    with tempfile.TemporaryDirectory() as folder:
+        for name, (path, res, rng, robots, today, target) in LARGE.items():
+            case = {"name": name, "map": str(path) if path else office200_map(folder), "resolution": res,
+                    "range": rng, "robots": robots, "routings": None}
+            run_process(case, cache)       # fills the cache (and numba's) for this map's shapes
+            runs = [run_process(case, cache) for _ in range(repeats)]
+            med = {c: statistics.median(r[c] for r in runs) for c in ("wall", "outputs", "rss_gib", "longest_m")}
+            st = {k: statistics.median(r["stages"][f"{k}_s"] for r in runs)
+                  for k in ("map", "placement", "distances", "routing")}
+            print(f"| {name} | {med['wall']:.1f} | {today:g} | {target:g} ({med['wall'] / target:.2f}) | "
+                  + " | ".join(f"{st[k]:.1f}" for k in st)
+                  + f" | {med['outputs']:.1f} | {med['rss_gib']:.2f} | {runs[0]['guards']} | {med['longest_m']:.1f} |")
+            if name == "houseexpo":
+                saves = [run_process(case, cache, api=True)["outputs"] for _ in range(repeats)]
+                save_s = statistics.median(saves)
+    print(f"| houseexpo Plan.save | {save_s:.2f} | {SAVE_TODAY_S:g} | {SAVE_TARGET_S:g} "
+          f"({save_s / SAVE_TARGET_S:.2f}) | | | | | | | | |")
 
 
 COLUMNS = ("wall", "start-up", "compile", "plan", "outputs", "exit")
@@ -149,9 +205,15 @@ def main(argv=None) -> None:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--second", action="store_true", help="also time a second plan in one process")
     ap.add_argument("--first", action="store_true", help="also time first runs (numba's cache empty too)")
+    ap.add_argument("--large", action="store_true", help="issue 25's large floors (office200, willow, houseexpo)")
     add_write_flag(ap)
     a = ap.parse_args(argv)
     out = Capture(a.write)
+    if a.large:
+        large_floors(a.repeats)
+        print(f"load average at end: {os.getloadavg()[0]:.1f}")
+        out.done("Large floors")
+        return
 
     rows, notes = [], []
     for name in a.cases:

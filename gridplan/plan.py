@@ -243,7 +243,7 @@ def plan(map_or_path=None, params: PlanParams | None = None, *, progress: bool =
                 timings[f"routing_{phase}_s"] = timings.get(f"routing_{phase}_s", 0.0) + seconds
         timings["placement_s"] += placed.placement_s
         timings["distances_s"] += placed.distances_s
-        for r_seed, paper, longest in zip(routing_seeds, result.paper.per_seed_longest.tolist(),
+        for r_seed, paper, longest in zip(result.seeds, result.paper.per_seed_longest.tolist(),   # the seeds run
                                           result.per_seed_longest.tolist()):
             figures = (None, None, paper, longest) if timed else (paper, longest)
             runs.append(RunRecord(p_seed, r_seed, placed.placement.n_guards, *figures))

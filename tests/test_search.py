@@ -134,3 +134,24 @@ def test_plan_json_says_how_routing_spent_its_time(tmp_path):
     data = json.loads((tmp_path / "plan.json").read_text())
     assert data["routing"] == p.routing
     assert {"routing_som_s", "routing_search_s", "routing_bound_s"} <= set(data["timings_s"])
+
+
+def test_the_time_limit_cuts_the_som_seeds_and_says_so(monkeypatch):
+    """With no SOM share left after the first chunk (one seed per core: 2 here), only those
+    seeds run: their routes are the ones a full batch gives them, the result names the cut,
+    'budget'."""
+    import gridplan.routing.solve as solve
+
+    xy = np.random.default_rng(4).uniform(0, 50, (40, 2))
+    full = solve_minmax(xy, m=3, seeds=6, params=RoutingParams(time_limit_s=None))
+    assert full.seeds == tuple(range(6)) and full.note == ""
+    monkeypatch.setattr(solve, "SOM_SHARE", 0.0)
+    monkeypatch.setattr(solve, "cpu_workers", lambda: 2)
+    monkeypatch.setattr(solve, "som_backend", lambda: "numba")
+    cut = solve_minmax(xy, m=3, seeds=6, params=RoutingParams(time_limit_s=10.0))
+    run = 2
+    assert cut.seeds == (0, 1) and cut.stopped_by == "budget"
+    assert "the time limit ran 2 of 6 routing seeds" in cut.note
+    np.testing.assert_allclose(cut.paper.per_seed_longest, full.paper.per_seed_longest[:run])
+    np.testing.assert_allclose(cut.improved.per_seed_longest, full.improved.per_seed_longest[:run])
+    assert _valid(cut.routes, 40)

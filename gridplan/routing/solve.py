@@ -17,11 +17,12 @@ from gridplan.routing.params import RouteFirstParams, RoutingParams, SearchParam
 from gridplan.routing.result import MinMaxResult, RouteSet
 from gridplan.routing.route_first import better, finish as finish_routes, route_first_routes, score
 from gridplan.routing.search import ruin_recreate_starts
-from gridplan.routing.som_batch import cpu_workers, som_routes
+from gridplan.routing.som_batch import cpu_workers, som_backend, som_routes
 from gridplan.kernels.tsp import improve_route, minmax_lower_bound
 
 log = logging.getLogger(__name__)
 SEARCH_KICKS = 2
+SOM_SHARE = 0.25   # of a time limit, for the SOM seeds with their 2-opt and moves (docs/decisions.md)
 
 
 def _best(routes_per_seed, dist, docks, seeds) -> RouteSet:
@@ -127,6 +128,7 @@ def solve_minmax(points, *, depot=0, m: int, seeds=1, distances=None,
     docks = _validate.check_docks(depot, n, m)
     depot = int(docks[0]) if (docks == docks[0]).all() else docks     # one shared depot: as before
     seeds = _validate.check_seeds(seeds)
+    asked = len(seeds)
     if distances is None:
         dist = np.linalg.norm(xy[:, None, :] - xy[None, :, :], axis=-1)
     else:
@@ -142,16 +144,9 @@ def solve_minmax(points, *, depot=0, m: int, seeds=1, distances=None,
         return MinMaxResult(best, best, int(docks[0]), seeds, bound, note if m > len(guards) else "",
                             docks=tuple(docks.tolist()), timings_s=clock.spent())
 
-    som = clock.timed("som", lambda: som_routes(xy, distances if distances is None else dist, depot=depot,
-                                                 m=m, seeds=seeds, params=params.som))
-    clock.exclude_compiles()
-    flat = clock.timed("two_opt", lambda: _two_opt_on_cores([r for routes in som for r in routes], dist,
-                                                             np.tile(docks, len(seeds))))
-    paper = [flat[k * m:(k + 1) * m] for k in range(len(seeds))]
     nearest = nearest_points(dist, docks, params.local_search.neighbours)
-    improved = clock.timed("moves", lambda: _on_cores(
-        lambda sl: [minmax_local_search(routes, dist, docks, params.local_search, nearest=nearest)[0]
-                    for routes in paper[sl]], len(paper)))
+    paper, improved, seeds = _seed_runs(xy, distances if distances is None else dist, dist, depot, docks, m,
+                                        seeds, nearest, params, clock)
     paper_set, improved_set = _best(paper, dist, docks, seeds), _best(improved, dist, docks, seeds)
     # the bound (compiled, nogil) on a second core while the best seeds are polished and
     # searched; its step target is the best longest route so far
@@ -164,17 +159,48 @@ def solve_minmax(points, *, depot=0, m: int, seeds=1, distances=None,
         clock.exclude_compiles()
         improved_set, stopped_by, iterations = _search(improved_set, dist, docks, guards, params, clock)
         bound, kind, bound_cut = bound_job.result()
-        stopped_by = "budget" if bound_cut else stopped_by
+        stopped_by = "budget" if bound_cut or len(seeds) < asked else stopped_by
     finally:    # an exception in the polish leaves the bound's thread to end on its own
         bounding.shutdown(wait=False, cancel_futures=True)
-    result = MinMaxResult(paper_set, improved_set, int(docks[0]), seeds, bound, "", kind, constructor, rf_longest,
+    note = "" if len(seeds) == asked else f"the time limit ran {len(seeds)} of {asked} routing seeds"
+    result = MinMaxResult(paper_set, improved_set, int(docks[0]), seeds, bound, note, kind, constructor, rf_longest,
                           docks=tuple(docks.tolist()), timings_s=clock.spent(), stopped_by=stopped_by,
                           search_iterations=iterations)
     if result.idle_robots:
-        result = dataclasses.replace(result, note=f"{result.idle_robots} of {m} robots stay at {_home(depot)}")
+        idle = f"{result.idle_robots} of {m} robots stay at {_home(depot)}"
+        result = dataclasses.replace(result, note=f"{idle}; {note}" if note else idle)
     log.info("solve_minmax: n=%d m=%d seeds=%d paper %.4g improved %.4g (%s; lower bound %.4g, %s)",
              n, m, len(seeds), result.paper.longest, result.longest, constructor, bound, kind)
     return result
+
+
+def _seed_runs(xy, som_dist, dist, depot, docks, m, seeds, nearest, params: RoutingParams, clock: "_Clock"):
+    """``(paper, improved, seeds_run)``: each seed's SOM routes with 2-opt (the paper's method)
+    and with the MinMax moves after them. With a time limit the seeds run a chunk at a time
+    (one seed per CPU core; all at once on an accelerator, where the batch is the point) until
+    :data:`SOM_SHARE` of the budget is spent or the next chunk would overspend it; the first
+    chunk always runs. A seed's routes depend on its seed alone, so the seeds run give the
+    routes they give in one batch."""
+    chunk = len(seeds) if clock.deadline is None or som_backend() == "jax" else cpu_workers()
+    share_s = None if clock.limit_s is None else SOM_SHARE * clock.limit_s
+    paper, improved, spent_s = [], [], 0.0
+    for first in range(0, len(seeds), chunk):
+        part = seeds[first:first + chunk]
+        t0, compiled0 = time.perf_counter(), _compiled_s()
+        som = clock.timed("som", lambda: som_routes(xy, som_dist, depot=depot, m=m, seeds=part, params=params.som))
+        clock.exclude_compiles()
+        flat = clock.timed("two_opt", lambda: _two_opt_on_cores([r for routes in som for r in routes], dist,
+                                                                 np.tile(docks, len(part))))
+        runs = [flat[k * m:(k + 1) * m] for k in range(len(part))]
+        paper += runs
+        improved += clock.timed("moves", lambda: _on_cores(
+            lambda sl: [minmax_local_search(routes, dist, docks, params.local_search, nearest=nearest)[0]
+                        for routes in runs[sl]], len(runs)))
+        last_s = time.perf_counter() - t0 - (_compiled_s() - compiled0)
+        spent_s += last_s
+        if share_s is not None and spent_s + last_s > share_s:
+            break
+    return paper, improved, seeds[:len(paper)]
 
 
 def _polish(improved, improved_set, dist, docks, depot, m, guards, nearest, params):
@@ -222,6 +248,7 @@ class _Clock:
 
     def __init__(self, time_limit_s: float | None):
         self.start = time.perf_counter()
+        self.limit_s = time_limit_s
         self.deadline = None if time_limit_s is None else self.start + time_limit_s
         self.seconds: dict[str, float] = {}
         self._compiled = _compiled_s()
