@@ -22,6 +22,7 @@ from pathlib import Path
 from gridplan.errors import GridplanError
 
 EXIT_BAD_INPUT = 2
+LARGE_MAP_CELLS = 4_000_000   # maps of at least this many cells get the memory estimate before planning
 
 
 class _Parser(argparse.ArgumentParser):
@@ -259,6 +260,11 @@ def _summary(plan) -> str:
     compile_note = (f" (of which JAX compilation {plan.timings_s['compile_s']:.2f} s)"
                     if "compile_s" in plan.timings_s else "")
     lines.append("time       " + ", ".join(f"{k[:-2]} {v:.2f} s" for k, v in stages.items()) + compile_note)
+    if "memory_estimate_gib" in plan.map_summary:
+        from gridplan.limits import peak_rss_gib
+
+        lines.append(f"memory     {peak_rss_gib():.2f} GiB peak of this process "
+                     f"(estimated {plan.map_summary['memory_estimate_gib']:.2f} GiB)")
     lines += _routing_lines(plan)
     if plan.note:
         lines.append(f"note       {plan.note}")
@@ -388,6 +394,12 @@ def _cmd_plan(args) -> int:
 
         if not args.quiet and not kernel_state(PLAN_MODULES).complete:
             print(f"gridplan: {FIRST_RUN_NOTE}", file=sys.stderr, flush=True)
+        if not args.quiet and grid.shape[0] * grid.shape[1] >= LARGE_MAP_CELLS:
+            from gridplan.plan import memory_estimate_gib
+
+            print(f"gridplan: {grid.shape[1]}x{grid.shape[0]}-cell map ({grid.shape[0] * grid.shape[1] / 1e6:.1f} M "
+                  f"cells): about {memory_estimate_gib(grid, params):.1f} GiB of memory estimated "
+                  f"(memory_budget_gib {params.memory_budget_gib})", file=sys.stderr, flush=True)
 
     result = run_plan(grid, params, progress=not args.quiet and sys.stderr.isatty())
     # everything rendered before anything is written (matplotlib's extensions load here), and

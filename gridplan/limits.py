@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import resource
+import sys
 
 import numpy as np
 
@@ -30,6 +32,12 @@ def check_sizes(grid, params) -> None:
             f"{grid.resolution_m:g} m/px, larger than the {W}x{H}-cell map ({W * grid.resolution_m:.3g} x "
             f"{H * grid.resolution_m:.3g} m): no cell would be a target; check the resolution, or lower "
             f"clean_m (--clean)")
+
+
+def peak_rss_gib() -> float:
+    """This process's peak resident memory so far, in GiB (``ru_maxrss``: KiB on Linux, bytes on macOS)."""
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return peak / (2 ** 30 if sys.platform == "darwin" else 2 ** 20)
 
 
 def clamp_range_m(range_m: float, shape, resolution_m: float) -> float:

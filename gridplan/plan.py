@@ -135,12 +135,19 @@ def prepare(map_or_path, params: PlanParams) -> tuple[GridMap, Workspace]:
     before any heavy work (``gridplan.coarse.check_memory``)."""
     grid = _resolve_map(map_or_path, params)
     check_sizes(grid, params)
-    factor = planning_factor(grid.shape, grid.resolution_m, params.cell_m, params.max_cells)
-    check_memory(grid.shape, min(params.range_m / grid.resolution_m, float(np.hypot(*grid.shape))), factor,
-                 params.memory_budget_gib, str(grid.source))
+    memory_estimate_gib(grid, params, check=True)
     return grid, make_workspace(grid, depot_xy=params.start_xy, robot_radius_m=params.robot_radius_m,
                                 cleanup=map_cleanup(grid, params), zones=load_zones(grid, params.zones),
                                 outside=params.map.outside)
+
+
+def memory_estimate_gib(grid: GridMap, params: PlanParams, *, check: bool = False) -> float:
+    """The plan's estimated peak memory in GiB on ``grid`` (``gridplan.coarse.estimate_memory_bytes``
+    at the planning cell ``params`` gives); with ``check``, ``ParamError`` when it exceeds
+    ``params.memory_budget_gib``."""
+    factor = planning_factor(grid.shape, grid.resolution_m, params.cell_m, params.max_cells)
+    range_px = min(params.range_m / grid.resolution_m, float(np.hypot(*grid.shape)))
+    return check_memory(grid.shape, range_px, factor, params.memory_budget_gib if check else None, str(grid.source))
 
 
 def planning_grid(ws: Workspace, params: PlanParams) -> CoarsePlan | None:
@@ -284,6 +291,7 @@ def plan(map_or_path=None, params: PlanParams | None = None, *, progress: bool =
         "range_px": float(placement.range_px),
     }
     summary = _map_summary(grid, ws, placement.n_unobservable)
+    summary["memory_estimate_gib"] = round(memory_estimate_gib(grid, params), 3)
     if grid.origin[2] != 0.0:     # stored, not applied (gridplan.maps.yaw_warning)
         summary["yaw_rad"] = float(grid.origin[2])
     if params.range_m < given.range_m:

@@ -135,3 +135,20 @@ def test_cli_info_prints_summary_and_picture(shared_maps, tmp_path, capsys):
                            "--out", str(tmp_path)], capsys)
     assert code == 0, err
     assert "components" in out and "start" in out and (tmp_path / "info.png").stat().st_size > 1000
+
+
+def test_cli_large_map_states_its_memory_estimate_before_planning(tmp_path, capsys, monkeypatch):
+    """A map of at least LARGE_MAP_CELLS cells: the estimate is printed on stderr before the
+    plan (here every map counts as large) and the summary sets the process's peak beside it."""
+    import gridplan.cli as cli
+
+    monkeypatch.setattr(cli, "LARGE_MAP_CELLS", 0)
+    code, out, err = _run(["plan", "maps/B.yaml", "--range", "4", "--robots", "2", "--routings", "2",
+                           "--out", str(tmp_path), "--no-html"], capsys)
+    assert code == 0, err
+    data = json.loads((tmp_path / "plan.json").read_text())
+    estimate = data["map"]["memory_estimate_gib"]
+    assert 0 < estimate < 8
+    assert f"GiB of memory estimated (memory_budget_gib 8.0)" in err
+    line = next(l for l in out.splitlines() if l.startswith("memory"))
+    assert f"(estimated {estimate:.2f} GiB)" in line and "GiB peak of this process" in line
