@@ -325,12 +325,14 @@ def _file_list(names) -> str:
 def _objective_lines(plan) -> list[str]:
     """The objective, its bound and gap, in the objective's unit."""
     if plan.objective.get("kind") != "time":
-        return [f"longest    {plan.longest_m:.2f} m   (paper SOM+2-opt {plan.longest_paper_m:.2f} m)",
+        paper = "" if plan.longest_paper_m is None else f"   (paper SOM+2-opt {plan.longest_paper_m:.2f} m)"
+        return [f"longest    {plan.longest_m:.2f} m{paper}",
                 f"total      {plan.total_m:.2f} m",
                 f"lower bnd  {plan.lower_bound_m:.2f} m   gap {plan.gap:.1%}"]
     o = plan.objective
     return [f"objective  longest mission time at {o['speed_mps']:g} m/s, {o['dwell_s']:g} s per stop",
-            f"longest    {plan.longest_s / 60:.2f} min   (paper SOM+2-opt {o['longest_paper_s'] / 60:.2f} min)",
+            f"longest    {plan.longest_s / 60:.2f} min"
+            + ("" if o.get("longest_paper_s") is None else f"   (paper SOM+2-opt {o['longest_paper_s'] / 60:.2f} min)"),
             f"total      {plan.total_m:.2f} m, {plan.total_s / 60:.2f} robot-min",
             f"lower bnd  {o['lower_bound_s'] / 60:.2f} min   gap {plan.gap:.1%}"]
 

@@ -88,7 +88,8 @@ def pad_result(result, chosen: np.ndarray, robots: int, docks: tuple[int, ...]):
             routes[i], lengths[i] = route, length
         return dataclasses.replace(rs, routes=tuple(routes), lengths=lengths)
 
-    return dataclasses.replace(result, paper=pad(result.paper), improved=pad(result.improved), docks=tuple(docks))
+    paper = None if result.paper is None else pad(result.paper)
+    return dataclasses.replace(result, paper=paper, improved=pad(result.improved), docks=tuple(docks))
 
 
 def idle_note(n_idle: int, n_guards: int, several_docks: bool) -> str:

@@ -89,7 +89,8 @@ def objective_summary(params: PlanParams, result) -> dict:
     if params.speed_mps is None:
         return {"kind": "length", "unit": "m"}
     return {"kind": "time", "unit": "s", "speed_mps": float(params.speed_mps), "dwell_s": float(params.dwell_s),
-            "lower_bound_s": float(result.lower_bound), "longest_paper_s": float(result.paper.longest)}
+            "lower_bound_s": float(result.lower_bound),
+            "longest_paper_s": None if result.paper is None else float(result.paper.longest)}
 
 
 def cleanup_summary(ws: Workspace) -> dict:
@@ -250,7 +251,8 @@ def plan(map_or_path=None, params: PlanParams | None = None, *, progress: bool =
                 timings[f"routing_{phase}_s"] = timings.get(f"routing_{phase}_s", 0.0) + seconds
         timings["placement_s"] += placed.placement_s
         timings["distances_s"] += placed.distances_s
-        for r_seed, paper, longest in zip(result.seeds, result.paper.per_seed_longest.tolist(),   # the seeds run
+        papers = [] if result.paper is None else result.paper.per_seed_longest.tolist()
+        for r_seed, paper, longest in zip(result.seeds, papers,   # the seeds run
                                           result.per_seed_longest.tolist()):
             figures = (None, None, paper, longest) if timed else (paper, longest)
             runs.append(RunRecord(p_seed, r_seed, placed.placement.n_guards, *figures))
@@ -317,12 +319,12 @@ def plan(map_or_path=None, params: PlanParams | None = None, *, progress: bool =
         robots=tuple(robots),
         lower_bound_m=None if timed else float(result.lower_bound),
         lower_bound_kind=result.lower_bound_kind,
-        longest_paper_m=None if timed else float(result.paper.longest),
+        longest_paper_m=None if timed or result.paper is None else float(result.paper.longest),
         objective=objective_summary(params, result),
         certificate=certificate,
         # routing_seed: the best SOM seed; routes_from says whether its polished routes or the
         # route-first constructor's (seed-free) routes were kept
-        seeds={"seed": params.seed, "placement_seed": int(p_seed), "routing_seed": int(result.best_seed),
+        seeds={"seed": params.seed, "placement_seed": int(p_seed), "routing_seed": None if result.best_seed is None else int(result.best_seed),
                "routes_from": result.constructor,
                "placement_seeds": list(seeds), "routing_seeds": list(routing_seeds)},
         params=given.to_dict(),

@@ -146,12 +146,43 @@ def test_the_time_limit_cuts_the_som_seeds_and_says_so(monkeypatch):
     full = solve_minmax(xy, m=3, seeds=6, params=RoutingParams(time_limit_s=None))
     assert full.seeds == tuple(range(6)) and full.note == ""
     monkeypatch.setattr(solve, "SOM_SHARE", 0.0)
+    monkeypatch.setattr(solve, "SOM_S_PER_GUARD2", 0.0)     # no size rule: the first chunk runs
     monkeypatch.setattr(solve, "cpu_workers", lambda: 2)
     monkeypatch.setattr(solve, "som_backend", lambda: "numba")
     cut = solve_minmax(xy, m=3, seeds=6, params=RoutingParams(time_limit_s=10.0))
-    run = 2
+    run = len(cut.seeds)
     assert cut.seeds == (0, 1) and cut.stopped_by == "budget"
     assert "the time limit ran 2 of 6 routing seeds" in cut.note
     np.testing.assert_allclose(cut.paper.per_seed_longest, full.paper.per_seed_longest[:run])
     np.testing.assert_allclose(cut.improved.per_seed_longest, full.improved.per_seed_longest[:run])
     assert _valid(cut.routes, 40)
+
+
+def test_no_som_seed_when_one_would_spend_its_share(monkeypatch, tmp_path):
+    """A time limit too short for one SOM seed (by the size rule): route-first + search only,
+    every guard routed, no paper figure, and the plan, its summary and plan.json say so."""
+    import json
+
+    import gridplan
+    import gridplan.routing.solve as solve
+    from gridplan.cli import _summary
+    from gridplan.outputs import write_plan
+    from gridplan.plan import plan
+
+    xy = np.random.default_rng(5).uniform(0, 50, (60, 2))
+    monkeypatch.setattr(solve, "SOM_S_PER_GUARD2", 1.0)      # one seed: an hour per 60 guards
+    res = solve_minmax(xy, m=3, seeds=4, params=RoutingParams(time_limit_s=5.0))
+    assert res.paper is None and res.seeds == () and res.constructor == "route_first"
+    assert res.stopped_by == "budget" and "no SOM seed ran" in res.note
+    assert _valid(res.routes, 60)
+    assert solve_minmax(xy, m=3, seeds=4, params=RoutingParams(time_limit_s=None)).paper is not None
+
+    free = np.zeros((42, 82), bool)
+    free[1:41, 1:40] = free[1:41, 42:81] = True
+    free[18:24, 40:42] = True
+    p = plan(gridplan.GridMap.from_array(free, resolution_m=0.1), PlanParams(range_m=2.0, robots=2, routings=2))
+    assert p.longest_paper_m is None and p.runs == () and p.seeds["routing_seed"] is None
+    longest = next(line for line in _summary(p).splitlines() if line.startswith("longest"))
+    assert "no SOM seed ran" in p.note and "paper" not in longest
+    write_plan(p, tmp_path, formats=("json", "csv"))
+    assert json.loads((tmp_path / "plan.json").read_text())["longest_paper_m"] is None

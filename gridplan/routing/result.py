@@ -17,7 +17,7 @@ class RouteSet:
     routes: tuple[tuple[int, ...], ...]
     lengths: np.ndarray          # (m,) closed-route lengths
     per_seed_longest: np.ndarray  # (S,) longest route of each seed, in the order of ``seeds``
-    best_seed: int
+    best_seed: int | None         # None: no SOM seed ran (``MinMaxResult.paper`` is None)
     per_seed_total: np.ndarray    # (S,) sum of the route lengths of each seed
 
     @property
@@ -47,7 +47,7 @@ class MinMaxResult:
     speed); ``search_iterations``: the ruin-and-recreate iterations run.
     """
 
-    paper: RouteSet
+    paper: RouteSet | None       # None: no SOM seed ran (a time limit too short for one; see ``note``)
     improved: RouteSet
     depot: int
     seeds: tuple[int, ...]

@@ -23,6 +23,7 @@ from gridplan.kernels.tsp import improve_route, minmax_lower_bound
 log = logging.getLogger(__name__)
 SEARCH_KICKS = 2
 SOM_SHARE = 0.25   # of a time limit, for the SOM seeds with their 2-opt and moves (docs/decisions.md)
+SOM_S_PER_GUARD2 = 4e-7   # one numba SOM seed's seconds per guard squared (2-5e-7 on the 2-core VM)
 
 
 def _best(routes_per_seed, dist, docks, seeds) -> RouteSet:
@@ -145,33 +146,48 @@ def solve_minmax(points, *, depot=0, m: int, seeds=1, distances=None,
                             docks=tuple(docks.tolist()), timings_s=clock.spent())
 
     nearest = nearest_points(dist, docks, params.local_search.neighbours)
-    paper, improved, seeds = _seed_runs(xy, distances if distances is None else dist, dist, depot, docks, m,
-                                        seeds, nearest, params, clock)
-    paper_set, improved_set = _best(paper, dist, docks, seeds), _best(improved, dist, docks, seeds)
+    skip_som = _som_unaffordable(len(guards), depot, params)
+    paper, improved, seeds = ([], [], ()) if skip_som else _seed_runs(
+        xy, distances if distances is None else dist, dist, depot, docks, m, seeds, nearest, params, clock)
+    paper_set = _best(paper, dist, docks, seeds) if paper else None
+    improved_set = _best(improved, dist, docks, seeds) if improved else None
     # the bound (compiled, nogil) on a second core while the best seeds are polished and
     # searched; its step target is the best longest route so far
     bounding = ThreadPoolExecutor(1)
     try:
-        upper = improved_set.longest          # read now: the polish rebinds improved_set
+        upper = improved_set.longest if improved_set else None    # read now: the polish rebinds improved_set
         bound_job = bounding.submit(clock.timed, "bound", lambda: _bound(dist, depot, m, upper, clock.deadline))
         improved_set, constructor, rf_longest = clock.timed("construct", lambda: _polish(
             improved, improved_set, dist, docks, depot, m, guards, nearest, params))
         clock.exclude_compiles()
         improved_set, stopped_by, iterations = _search(improved_set, dist, docks, guards, params, clock)
         bound, kind, bound_cut = bound_job.result()
-        stopped_by = "budget" if bound_cut or len(seeds) < asked else stopped_by
+        stopped_by = "budget" if bound_cut or len(seeds) < asked else stopped_by    # (a skipped SOM too)
     finally:    # an exception in the polish leaves the bound's thread to end on its own
         bounding.shutdown(wait=False, cancel_futures=True)
     note = "" if len(seeds) == asked else f"the time limit ran {len(seeds)} of {asked} routing seeds"
+    if skip_som:
+        note = (f"no SOM seed ran: one would take about {SOM_S_PER_GUARD2 * len(guards) ** 2:.0f} s on "
+                f"{len(guards)} guards, more than {SOM_SHARE:.0%} of the time limit; no paper (SOM + 2-opt) figure")
     result = MinMaxResult(paper_set, improved_set, int(docks[0]), seeds, bound, note, kind, constructor, rf_longest,
                           docks=tuple(docks.tolist()), timings_s=clock.spent(), stopped_by=stopped_by,
                           search_iterations=iterations)
     if result.idle_robots:
         idle = f"{result.idle_robots} of {m} robots stay at {_home(depot)}"
         result = dataclasses.replace(result, note=f"{idle}; {note}" if note else idle)
-    log.info("solve_minmax: n=%d m=%d seeds=%d paper %.4g improved %.4g (%s; lower bound %.4g, %s)",
-             n, m, len(seeds), result.paper.longest, result.longest, constructor, bound, kind)
+    log.info("solve_minmax: n=%d m=%d seeds=%d paper %.4g improved %.4g (%s; lower bound %.4g, %s)", n, m,
+             len(seeds), np.nan if paper_set is None else paper_set.longest, result.longest, constructor, bound, kind)
     return result
+
+
+def _som_unaffordable(n_guards: int, depot, params: RoutingParams) -> bool:
+    """Whether the SOM seeds are left out: under a time limit, when one seed is expected
+    (``SOM_S_PER_GUARD2 * n_guards**2``) to spend the SOM's whole share of it and the route-first
+    constructor can start the search instead (on, one depot). A rule on sizes, not the clock:
+    the same instance and limit skip it on every machine."""
+    rf_ok = params.route_first.enabled and np.ndim(depot) == 0
+    limit = params.time_limit_s
+    return rf_ok and limit is not None and SOM_S_PER_GUARD2 * n_guards ** 2 > SOM_SHARE * limit
 
 
 def _seed_runs(xy, som_dist, dist, depot, docks, m, seeds, nearest, params: RoutingParams, clock: "_Clock"):
@@ -208,7 +224,7 @@ def _polish(improved, improved_set, dist, docks, depot, m, guards, nearest, para
     finished (Or-opt, MinMax moves, tidy-up); the best of them and ``improved_set``'s routes.
     Returns the route set, the constructor that gave it and the route-first longest route."""
     rf = params.route_first
-    final, constructor, best_key, rf_longest = improved_set.routes, "som", None, None
+    final, constructor, best_key, rf_longest = None if improved_set is None else improved_set.routes, "som", None, None
     # the constructor splits one tour at one depot: with several docks the SOM's routes are polished
     build = rf.enabled and np.ndim(depot) == 0
     if build or rf.polish_seeds:
@@ -228,17 +244,18 @@ def _polish(improved, improved_set, dist, docks, depot, m, guards, nearest, para
             built = finish(route_first_routes(dist, depot, m, _with_search(rf, params.search)))
             rf_longest = float(route_lengths(built, dist, docks).max())
             candidates.append((built, "route_first"))
-        best_key = score(final, dist, docks)
+        best_key = None if final is None else score(final, dist, docks)
         for routes, label in candidates:
             if sorted(g for r in routes for g in r) != guards:     # defensive: never lose a guard
                 log.warning("solve_minmax: %s routes do not visit every guard once: dropped", label)
                 continue
             key = score(routes, dist, docks)
-            if better(key, best_key):
+            if best_key is None or better(key, best_key):
                 final, constructor, best_key = tuple(tuple(int(g) for g in r) for r in routes), label, key
+        seeds_run = (improved_set.per_seed_longest, improved_set.best_seed, improved_set.per_seed_total) \
+            if improved_set is not None else (np.zeros(0), None, np.zeros(0))     # no SOM seed ran
         improved_set = RouteSet(tuple(tuple(int(g) for g in r) for r in final),
-                                route_lengths(final, dist, docks), improved_set.per_seed_longest,
-                                improved_set.best_seed, improved_set.per_seed_total)
+                                route_lengths(final, dist, docks), seeds_run[0], seeds_run[1], seeds_run[2])
     return improved_set, constructor, rf_longest
 
 
