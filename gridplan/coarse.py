@@ -231,11 +231,9 @@ _BYTES_PER_POINT_PAIR = 40.0
 def estimate_memory_bytes(shape, range_px: float, factor: int = 1, batch: int = WINDOW_BATCH) -> float:
     """Rough peak memory of a plan on a map of ``shape`` cells at ``range_px`` (map cells),
     planning at ``factor``: per-cell arrays of the map and of the planning grid, the exact
-    offset tables (about pi R^2 offsets x 1.5 R crossed cells) of the placement's range and,
-    below ``MARCH_MIN_RADIUS_PX``, of the certificate's, and a ``batch`` of visibility windows
-    at the map's range (certificate, repair) and at the planning grid's (placement)."""
-    from gridplan.certify import MARCH_MIN_RADIUS_PX
-
+    offset table (about pi R^2 offsets x 1.5 R crossed cells) of the placement's range, and a
+    ``batch`` of visibility windows at the map's range (repair) and at the planning grid's
+    (placement); the certificate's shadow casting needs one window and its O(R^2) intervals."""
     def table(R):
         return math.pi * R * R * (1.5 * R + 2) * _BYTES_PER_TABLE_ENTRY
 
@@ -245,8 +243,6 @@ def estimate_memory_bytes(shape, range_px: float, factor: int = 1, batch: int = 
     n = float(shape[0]) * float(shape[1])
     R = math.floor(range_px)
     tables = table(math.floor(range_px / factor)) + windows(R) + (windows(R // factor) if factor > 1 else 0.0)
-    if factor > 1 and R < MARCH_MIN_RADIUS_PX:
-        tables += table(R)
     return _BASE_BYTES + _BYTES_PER_FINE_CELL * n + _BYTES_PER_PLAN_CELL * n / (factor * factor) + tables
 
 
@@ -304,9 +300,6 @@ def place_coarse(cp: CoarsePlan, *, range_m: float, method: str, seed: int, para
     range_px = min(float(range_m) / fine.grid.resolution_m, coarse_pl.range_px * cp.factor)
     guards = cp.to_fine(coarse_pl.guards_rc)
     repair_state = _RepairState(fine, range_px, guards, [])
-    windows = repair_state.kernel.windows(guards) if len(guards) else None
-    repair_state.windows = list(windows) if windows is not None else []
-    del windows
     rng = np.random.default_rng([seed, 1])
     k = getattr(coarse_pl.params, "k", 50)
     done = certify_and_repair(repair_state, fine, range_px, rng, k, coverage)

@@ -49,13 +49,40 @@ def test_certify_counts_unseen_targets():
     assert both.fraction == 1.0 and len(both.unseen_rc) == 0
 
 
-def test_certify_uses_claims_only_as_a_hint():
-    """A wrong claim from a kernel does not make a hidden cell certified."""
-    free = np.ones((3, 7), bool)
-    free[:, 3] = False
-    claims = np.ones((1, 13, 13), bool)  # claims everything in range
-    cert = certify(free, free, np.array([[1, 1]]), 6.0, claimed_windows=claims)
-    assert cert.n_seen == 9 and cert.n_targets == 18
+def test_shadow_casting_is_the_segment_relation():
+    """Every exact window (shadow casting) equals the segment walk of each cell in range, on
+    random maps, ranges and guards (blocked guards, map edges and corner passes included)."""
+    from gridplan.certify import _in_range
+    from gridplan.kernels.exact import segments_from
+    from gridplan.kernels.shadow import shadow_window
+
+    rng = np.random.default_rng(1)
+    for _ in range(150):
+        H, W = (int(x) for x in rng.integers(3, 45, 2))
+        free = rng.random((H, W)) > rng.uniform(0.0, 0.5)
+        range_px = float(rng.uniform(1.0, 25.0))
+        R = int(range_px)
+        padded = np.pad(free, R + 1)
+        offsets = np.argwhere(_in_range(range_px)) - R
+        for g in rng.integers(0, (H, W), (3, 2)):
+            got = np.zeros((2 * R + 1, 2 * R + 1), bool)
+            shadow_window(padded, g[0] + R + 1, g[1] + R + 1, _in_range(range_px), got)
+            seen = segments_from(padded, g[0] + R + 1, g[1] + R + 1, offsets + g + R + 1)
+            want = np.zeros_like(got)
+            want[tuple((offsets[seen] + R).T)] = True
+            assert (got == want).all()
+
+
+def test_certify_equals_the_pairwise_relation():
+    """The certificate's unseen cells are those no guard sees by ``exact_visible``."""
+    rng = np.random.default_rng(3)
+    free = rng.random((11, 13)) > 0.25
+    targets = free & (rng.random(free.shape) > 0.3)
+    guards = np.argwhere(free)[:: 31]
+    cert = certify(free, targets, guards, 5.5)
+    want = [tuple(t) for t in np.argwhere(targets)
+            if not any(exact_visible(free, tuple(g), tuple(t), 5.5) for g in guards)]
+    assert [tuple(t) for t in cert.unseen_rc] == want and cert.n_targets == int(targets.sum())
 
 
 def test_segment_walk_is_the_crossed_cells_relation():

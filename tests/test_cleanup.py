@@ -141,3 +141,19 @@ def test_defaults_leave_a_drawn_plan_unchanged():
     assert [r.guards for r in cleaned.robots] == [r.guards for r in raw.robots]
     assert cleaned.certificate["raw_fraction"] == raw.certificate["raw_fraction"] == 1.0
     assert cleaned.map_summary["cleanup"]["dropped_target_cells"] == 0
+
+
+def test_raw_figure_without_clean_up_changes_is_the_certificate():
+    """Where the clean-up changes nothing (a generated map), the raw figure is taken from the
+    certificate instead of certified twice: it equals a from-scratch raw certificate, also with
+    cells left unseen (coverage target 0.9)."""
+    from gridplan.mapgen import OfficeSpec, generate_office
+
+    grid = generate_office(OfficeSpec(width_m=16.0, height_m=16.0, layout="RCR"), seed=2)
+    _, ws = prepare(grid, PlanParams(range_m=1.5))
+    assert ws.cleanup is not None and (ws.sight_free == grid.free).all() and (ws.targets == ws.raw_targets).all()
+    for coverage in (1.0, 0.9):
+        p = place(ws, range_m=1.5, method="bp", seed=0, coverage=coverage)
+        raw = certify(grid.free, ws.raw_targets, p.guards_rc, p.range_px)
+        assert p.raw_fraction == raw.fraction and p.raw_unseen_rc.tolist() == raw.unseen_rc.tolist()
+    assert 0 < len(p.raw_unseen_rc) and p.raw_fraction < 1.0

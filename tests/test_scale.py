@@ -92,20 +92,20 @@ def test_cli_refusal_and_cell(tmp_path, capsys, office):
     assert "integer multiple" in capsys.readouterr().err and not out.exists()
 
 
-def test_certificate_march_matches_offset_table(monkeypatch):
-    """Large ranges use the exact segment march; it must be the same relation as the table."""
+def test_certificate_at_a_large_range_is_the_segment_relation():
+    """At a range past the old march threshold (150 cells) the shadow-cast windows are still
+    the segment relation (checked on a sample of cells in range)."""
+    from gridplan.kernels.exact import segments_from
+
     C = importlib.import_module("gridplan.certify")
     rng = np.random.default_rng(0)
-    for t in range(3):
-        free = rng.random((60, 70)) > (0.05 + 0.05 * t)
-        guards = np.argwhere(free)[rng.choice(int(free.sum()), 4, replace=False)]
-        results = []
-        for threshold in (10 ** 9, 1):
-            monkeypatch.setattr(C, "MARCH_MIN_RADIUS_PX", threshold)
-            cert = C.certify(free, free, guards, 17.5)
-            results.append((cert.n_seen, cert.unseen_rc.tolist(),
-                            [C.exact_window(free, g, 17.5).tolist() for g in guards]))
-        assert results[0] == results[1]
+    free = rng.random((420, 430)) > 0.002
+    g = (210, 215)
+    window = C.exact_window(free, g, 180.5)
+    offsets = np.argwhere(C._in_range(180.5)) - 180
+    offsets = offsets[rng.choice(len(offsets), 4000, replace=False)]
+    seen = segments_from(free, g[0], g[1], offsets + g)
+    assert (window[tuple((offsets + 180).T)] == seen).all() and 0 < seen.sum() < len(seen)
 
 
 def test_coarse_placement_reports_the_planning_grids_pruning(office):

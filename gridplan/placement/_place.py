@@ -95,11 +95,6 @@ def place(grid_or_workspace, *, range_m, method, seed, depot=None, robot_radius_
     )
 
 
-def _claims(state):
-    """The guards' windows as the certificate's first tries, when there is one per guard."""
-    return state.windows if state.guards and len(state.windows) == len(state.guards) else None
-
-
 @dataclasses.dataclass(frozen=True, eq=False)
 class Certified:
     """The outcome of ``certify_and_repair``: final guards and what the exact test says."""
@@ -126,12 +121,12 @@ def certify_and_repair(state, workspace: Workspace, range_px: float, rng: np.ran
                        coverage: float = 1.0) -> Certified:
     """Certify the guards of ``state`` exactly on ``workspace``, repair up to ``coverage`` of
     the targets, and certify the result on the raw map (specks blocking, every reachable cell a
-    target): ``raw_fraction``. ``state``: a ``WindowGeometry`` with ``guards`` and ``windows``
-    (claims, tried first by the certificate; may be empty)."""
+    target): ``raw_fraction`` (``raw_certificate``). ``state``: a ``WindowGeometry`` with
+    ``guards`` and ``windows`` (the repair appends to both)."""
     phase_s = {}
     start = time.perf_counter()
     guards = np.array(state.guards, dtype=np.int64).reshape(-1, 2)
-    cert = certify(workspace.sight_free, workspace.targets, guards, range_px, claimed_windows=_claims(state))
+    cert = certify(workspace.sight_free, workspace.targets, guards, range_px)
     phase_s["certify"] = time.perf_counter() - start
 
     start = time.perf_counter()
@@ -150,10 +145,25 @@ def certify_and_repair(state, workspace: Workspace, range_px: float, rng: np.ran
         raw_fraction = 1.0 if cert.n_targets == 0 else n_seen / cert.n_targets
     else:
         start = time.perf_counter()
-        raw = certify(workspace.grid.free, workspace.raw_targets, guards, range_px, claimed_windows=_claims(state))
-        raw_unseen, raw_fraction = raw.unseen_rc, raw.fraction
+        raw_unseen, raw_fraction = raw_certificate(workspace, guards, range_px, np.vstack([unobservable, left]))
         phase_s["raw_certify"] = time.perf_counter() - start
     return Certified(guards, cert.n_targets, n_seen, unobservable, n_repair, float(raw_fraction), raw_unseen, phase_s)
+
+
+def raw_certificate(workspace: Workspace, guards_rc: np.ndarray, range_px: float, unseen_rc: np.ndarray):
+    """``(raw_unseen_rc, raw_fraction)``: what ``guards_rc`` see exactly of the raw map (its
+    ``free`` blocking sight, ``raw_targets`` to see), given ``unseen_rc``, the cleaned targets
+    they leave unseen. Where the raw map's masks equal the cleaned ones (no clean-up change, as
+    on a generated map) that is the same certificate, row-major; else it is computed anew."""
+    if not (np.array_equal(workspace.grid.free, workspace.sight_free)
+            and np.array_equal(workspace.raw_targets, workspace.targets & workspace.sight_free)):
+        raw = certify(workspace.grid.free, workspace.raw_targets, guards_rc, range_px)
+        return raw.unseen_rc, raw.fraction
+    unseen = np.zeros(workspace.grid.shape, dtype=bool)
+    unseen[tuple(np.asarray(unseen_rc, np.int64).reshape(-1, 2).T)] = True
+    n_raw = int(np.count_nonzero(workspace.raw_targets))
+    raw_unseen = np.argwhere(unseen)
+    return raw_unseen, 1.0 if n_raw == 0 else (n_raw - len(raw_unseen)) / n_raw
 
 
 def _params(impl, params):

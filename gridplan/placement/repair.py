@@ -23,7 +23,6 @@ import numpy as np
 
 from gridplan.certify import exact_window
 from gridplan.placement._state import CoverState
-from gridplan.placement.rds import random_cell
 from gridplan.visibility import Coverage
 
 log = logging.getLogger(__name__)
@@ -43,8 +42,11 @@ def repair(state: CoverState, unseen_rc: np.ndarray, rng: np.random.Generator, k
     centre_only = np.zeros((2 * R + 1, 2 * R + 1), dtype=bool)
     centre_only[R, R] = True
     unobservable = []
-    n_left = int(np.count_nonzero(unseen))
-    while n_left > allowed_unseen and (p := random_cell(unseen, rng)) is not None:
+    # the unseen cells' flat indices, row-major, kept up to date: the same draw as
+    # ``random_cell(unseen, rng)`` at a cost in the unseen cells, not in the map's cells
+    left = np.flatnonzero(unseen)
+    while len(left) > allowed_unseen:
+        p = np.array(divmod(int(left[rng.integers(len(left))]), unseen.shape[1]))
         ms, ws = state.clip(p)
         sees_p = np.zeros_like(centre_only)
         sees_p[ws] = exact_window(state.free, p, state.range_px)[ws] & state.cspace[ms]
@@ -52,7 +54,7 @@ def repair(state: CoverState, unseen_rc: np.ndarray, rng: np.random.Generator, k
         if len(cells) == 0:
             unobservable.append(p)
             unseen[p[0], p[1]] = False
-            n_left -= 1
+            left = left[unseen.flat[left]]
             coverage.subtract(p, centre_only)
             continue
         candidates = cells[rng.choice(len(cells), size=min(k, len(cells)), replace=False)]
@@ -60,11 +62,11 @@ def repair(state: CoverState, unseen_rc: np.ndarray, rng: np.random.Generator, k
         guard = candidates[int(np.argmax(gains))]
         window = exact_window(state.free, guard, state.range_px)
         gms, gws = state.clip(guard)
-        n_left -= int(np.count_nonzero(unseen[gms] & window[gws]))
         unseen[gms] &= ~window[gws]
+        left = left[unseen.flat[left]]
         coverage.subtract(guard, window)
         state.guards.append((int(guard[0]), int(guard[1])))
         state.windows.append(window)
     if unobservable:
         log.info("repair: %d unobservable target cells", len(unobservable))
-    return np.array(unobservable, dtype=np.int64).reshape(-1, 2), np.argwhere(unseen)
+    return np.array(unobservable, dtype=np.int64).reshape(-1, 2), np.stack(np.divmod(left, unseen.shape[1]), axis=1)

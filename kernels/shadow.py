@@ -1,0 +1,136 @@
+"""The exact visibility relation, a whole window at a time: exact shadow casting in numba.
+
+The relation is the certificate's (``gridplan.certify``): target q is seen from guard g iff
+every cell whose interior the centre-to-centre segment passes through is free. In the quarter
+of the window where rows grow fastest (q - g = (j, c), 0 < j, |c| <= j) the segment crosses
+rows 1 .. j-1 whole and, in rows 0 and j, only the end cells; it passes through the interior
+of blocked cell (i, b) of such a row iff its slope c / j lies in the *open* interval of slopes
+that the open square (i, b) spans from g's centre: between the least and the greatest of
+(2b +- 1) / (2i +- 1). So, row by row outward, a cell is seen iff it is free and its slope lies
+in none of the open intervals of the blocked cells of the rows before it. The intervals are
+kept merged (two are merged only when they overlap: a slope where two just touch stays lit,
+the pass through a corner) and compared as exact integer fractions. The other three quarters
+are the same walk with rows and columns swapped or negated (symmetries of the relation).
+
+Each window costs O(R^2) and stops early once a quarter is all in shadow, where testing every
+cell's segment costs O(R^3). ``tests/test_certify.py`` checks it against the segment walk.
+
+>>> import numpy as np
+>>> free = np.ones((3, 3), bool); free[1, 1] = False
+>>> out = np.zeros((5, 5), bool)
+>>> shadow_window(np.pad(free, 2), 2, 2, np.ones((5, 5), bool), out); out[2:, 2:].astype(int).tolist()
+[[1, 1, 1], [1, 0, 1], [1, 1, 0]]
+"""
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+_JIT = dict(cache=True, nogil=True)
+
+
+@nb.njit(**_JIT)
+def _quarter(padded, pr, pc, swap, sign, in_range, out, lo, hi, new_lo, new_hi):
+    """One quarter of the window (see the module docstring): ``swap`` exchanges rows and
+    columns, ``sign`` (+1 / -1) the direction of the major axis. lo/hi, new_lo/new_hi: scratch
+    (n, 2) int64 arrays of (numerator, denominator) fractions, denominators > 0."""
+    R = out.shape[0] // 2
+    n = 0  # merged shadow intervals, sorted, none overlapping
+    for j in range(1, R + 1):
+        # 1. the cells of row j: seen iff free and their slope c / j is in no interval
+        k = 0
+        for c in range(-j, j + 1):
+            dr, dc = (c, sign * j) if swap else (sign * j, c)
+            if not in_range[R + dr, R + dc] or not padded[pr + dr, pc + dc]:
+                continue
+            # skip the intervals that end at or before c / j (hi <= c / j)
+            while k < n and hi[k, 0] * j <= c * hi[k, 1]:
+                k += 1
+            if k < n and lo[k, 0] * j < c * lo[k, 1]:
+                continue  # lo < c / j < hi: in shadow
+            out[R + dr, R + dc] = True
+        if j == R:
+            break
+        # 2. merge row j's blocked cells (|b| <= j: the others' slopes are all beyond +-1)
+        m, k, b = 0, 0, -j
+        while k < n or b <= j:
+            # the next candidate by lower end: the old interval k or blocked cell b
+            take_old = False
+            if b > j:
+                take_old = True
+            else:
+                dr, dc = (b, sign * j) if swap else (sign * j, b)
+                if padded[pr + dr, pc + dc]:
+                    b += 1
+                    continue
+                if b >= 1:
+                    bl0, bl1, bh0, bh1 = 2 * b - 1, 2 * j + 1, 2 * b + 1, 2 * j - 1
+                elif b <= -1:
+                    bl0, bl1, bh0, bh1 = 2 * b - 1, 2 * j - 1, 2 * b + 1, 2 * j + 1
+                else:
+                    bl0, bl1, bh0, bh1 = -1, 2 * j - 1, 1, 2 * j - 1
+                if k < n and lo[k, 0] * bl1 <= bl0 * lo[k, 1]:
+                    take_old = True
+            if take_old:
+                l0, l1, h0, h1 = lo[k, 0], lo[k, 1], hi[k, 0], hi[k, 1]
+                k += 1
+            else:
+                l0, l1, h0, h1 = bl0, bl1, bh0, bh1
+                b += 1
+            if m > 0 and l0 * new_hi[m - 1, 1] < new_hi[m - 1, 0] * l1:  # overlaps the last
+                if h0 * new_hi[m - 1, 1] > new_hi[m - 1, 0] * h1:
+                    new_hi[m - 1, 0], new_hi[m - 1, 1] = h0, h1
+            else:
+                new_lo[m, 0], new_lo[m, 1], new_hi[m, 0], new_hi[m, 1] = l0, l1, h0, h1
+                m += 1
+        lo, new_lo = new_lo, lo
+        hi, new_hi = new_hi, hi
+        n = m
+        # all of the quarter's slopes [-1, 1] in one shadow: nothing farther is seen
+        if n == 1 and lo[0, 0] < -lo[0, 1] and hi[0, 0] > hi[0, 1]:
+            break
+
+
+@nb.njit(**_JIT)
+def _scratch(R):
+    size = 2 * R * R + 4 * R + 4  # at most one interval per blocked cell of a quarter
+    return (np.empty((size, 2), np.int64), np.empty((size, 2), np.int64),
+            np.empty((size, 2), np.int64), np.empty((size, 2), np.int64))
+
+
+@nb.njit(**_JIT)
+def _window(padded, pr, pc, in_range, out, lo, hi, new_lo, new_hi):
+    R = out.shape[0] // 2
+    out[:, :] = False
+    if not padded[pr, pc]:
+        return
+    out[R, R] = True
+    for swap in (False, True):
+        for sign in (1, -1):
+            _quarter(padded, pr, pc, swap, sign, in_range, out, lo, hi, new_lo, new_hi)
+
+
+@nb.njit(**_JIT)
+def shadow_window(padded, pr, pc, in_range, out):
+    """In place: ``out`` ((2R+1, 2R+1) bool) = the exact window of the cell (pr, pc) of
+    ``padded`` (a sight mask with at least R blocked cells of margin), within ``in_range``
+    (same shape: the offsets within range). A blocked cell sees nothing."""
+    lo, hi, new_lo, new_hi = _scratch(out.shape[0] // 2)
+    _window(padded, pr, pc, in_range, out, lo, hi, new_lo, new_hi)
+
+
+@nb.njit(**_JIT)
+def clear_seen(padded, todo, guards, in_range):
+    """In place: the cells of ``todo`` (bool, the same padded layout as ``padded``) that any
+    guard (int (n, 2), cells of ``padded``) sees exactly are set False."""
+    S = in_range.shape[0]
+    R = S // 2
+    out = np.zeros((S, S), np.bool_)
+    lo, hi, new_lo, new_hi = _scratch(R)
+    for g in range(guards.shape[0]):
+        pr, pc = guards[g, 0], guards[g, 1]
+        _window(padded, pr, pc, in_range, out, lo, hi, new_lo, new_hi)
+        for a in range(S):
+            for b in range(S):
+                if out[a, b]:
+                    todo[pr - R + a, pc - R + b] = False
