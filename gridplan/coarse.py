@@ -114,9 +114,8 @@ class CoarsePlan:
         from gridplan.los import pad_blocked, segments_free_doubled
 
         fine_rc = np.asarray(fine_rc, dtype=np.int64).reshape(-1, 2)
-        k, cs = self.factor, self.coarse.cspace
+        k, cs, fine_cs = self.factor, self.coarse.cspace, np.asarray(self.fine.cspace)
         Hc, Wc = cs.shape
-        skip, skip_t = pad_blocked(np.asarray(self.fine.cspace))
         out = np.zeros_like(fine_rc)
         ok = np.zeros(len(fine_rc), dtype=bool)
         max_radius = max_radius or max(8, 4 * (Hc + Wc))
@@ -133,8 +132,11 @@ class CoarsePlan:
                     centres2 = np.rint(2 * self.centre_fine(local)).astype(np.int64)
                     d = ((centres2 - (2 * np.array([r, c]) + 1)) ** 2).sum(axis=1)
                     order = np.argsort(d, kind="stable")[:256]
-                    a2 = np.repeat(2 * np.array([[r, c]]) + 1, len(order), axis=0)
-                    free = segments_free_doubled(skip, skip_t, a2, centres2[order])
+                    # the segments stay in the fine cells of this square: march there only
+                    corner2 = 2 * np.array([r0 * k, c0 * k])
+                    skip, skip_t = pad_blocked(fine_cs[r0 * k : (rc + radius + 1) * k, c0 * k : (cc + radius + 1) * k])
+                    a2 = np.repeat(2 * np.array([[r, c]]) + 1 - corner2, len(order), axis=0)
+                    free = segments_free_doubled(skip, skip_t, a2, centres2[order] - corner2)
                     if free.any():
                         out[i], ok[i] = local[order[int(np.argmax(free))]], True
                 radius *= 2

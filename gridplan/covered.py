@@ -1,8 +1,8 @@
 """Which remaining guards a re-plan still needs (ours): the target cells the done guards saw
 are seen; a remaining guard that adds no other target cell is not revisited.
 
-Visibility is the exact relation of ``gridplan.certify`` (``ExactSight``, its segment test
-or march). The remaining guards are dropped greedily, fewest
+Visibility is the exact relation of ``gridplan.certify`` (``ExactSight``, its shadow-cast
+windows). The remaining guards are dropped greedily, fewest
 new cells first: one goes when every target cell it sees beyond the done guards' is also seen
 by another guard still kept, so the kept and done guards together see exactly what all the
 guards saw.

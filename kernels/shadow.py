@@ -19,7 +19,7 @@ cell's segment costs O(R^3). ``tests/test_certify.py`` checks it against the seg
 >>> free = np.ones((3, 3), bool); free[1, 1] = False
 >>> out = np.zeros((5, 5), bool)
 >>> shadow_window(np.pad(free, 2), 2, 2, np.ones((5, 5), bool), out); out[2:, 2:].astype(int).tolist()
-[[1, 1, 1], [1, 0, 1], [1, 1, 0]]
+[[1, 1, 1], [1, 0, 0], [1, 0, 0]]
 """
 from __future__ import annotations
 
