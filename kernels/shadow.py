@@ -30,25 +30,32 @@ _JIT = dict(cache=True, nogil=True)
 
 
 @nb.njit(**_JIT)
-def _quarter(padded, pr, pc, swap, sign, in_range, out, lo, hi, new_lo, new_hi):
+def _quarter(padded, pr, pc, swap, sign, half, target, clear, out, lo, hi, new_lo, new_hi):
     """One quarter of the window (see the module docstring): ``swap`` exchanges rows and
-    columns, ``sign`` (+1 / -1) the direction of the major axis. lo/hi, new_lo/new_hi: scratch
-    (n, 2) int64 arrays of (numerator, denominator) fractions, denominators > 0."""
-    R = out.shape[0] // 2
+    columns, ``sign`` (+1 / -1) the direction of the major axis; ``half[j]``: the offsets
+    (j, c) within range are |c| <= half[j]. Only cells True in ``target`` (the layout of
+    ``padded``) are tested; one seen is set False there (``clear``) or True in ``out``.
+    lo/hi, new_lo/new_hi: scratch (n, 2) int64 arrays of (numerator, denominator) fractions,
+    denominators > 0."""
+    R = half.shape[0] - 1
     n = 0  # merged shadow intervals, sorted, none overlapping
     for j in range(1, R + 1):
         # 1. the cells of row j: seen iff free and their slope c / j is in no interval
         k = 0
-        for c in range(-j, j + 1):
-            dr, dc = (c, sign * j) if swap else (sign * j, c)
-            if not in_range[R + dr, R + dc] or not padded[pr + dr, pc + dc]:
+        w = min(j, half[j])
+        for c in range(-w, w + 1):
+            r, q = (pr + c, pc + sign * j) if swap else (pr + sign * j, pc + c)
+            if not target[r, q] or not padded[r, q]:
                 continue
             # skip the intervals that end at or before c / j (hi <= c / j)
             while k < n and hi[k, 0] * j <= c * hi[k, 1]:
                 k += 1
             if k < n and lo[k, 0] * j < c * lo[k, 1]:
                 continue  # lo < c / j < hi: in shadow
-            out[R + dr, R + dc] = True
+            if clear:
+                target[r, q] = False
+            else:
+                out[R + r - pr, R + q - pc] = True
         if j == R:
             break
         # 2. merge row j's blocked cells (|b| <= j: the others' slopes are all beyond +-1)
@@ -59,8 +66,7 @@ def _quarter(padded, pr, pc, swap, sign, in_range, out, lo, hi, new_lo, new_hi):
             if b > j:
                 take_old = True
             else:
-                dr, dc = (b, sign * j) if swap else (sign * j, b)
-                if padded[pr + dr, pc + dc]:
+                if padded[pr + b, pc + sign * j] if swap else padded[pr + sign * j, pc + b]:
                     b += 1
                     continue
                 if b >= 1:
@@ -99,38 +105,52 @@ def _scratch(R):
 
 
 @nb.njit(**_JIT)
-def _window(padded, pr, pc, in_range, out, lo, hi, new_lo, new_hi):
-    R = out.shape[0] // 2
-    out[:, :] = False
-    if not padded[pr, pc]:
+def _half_widths(in_range):
+    """half[j]: the largest c with (j, c) in range (-1: none); the mask is symmetric."""
+    S = in_range.shape[0]
+    R = S // 2
+    half = np.full(R + 1, -1, np.int64)
+    for j in range(R + 1):
+        c = 0
+        while c <= R and in_range[R + j, R + c]:
+            c += 1
+        half[j] = c - 1
+    return half
+
+
+@nb.njit(**_JIT)
+def _cast(padded, pr, pc, half, target, clear, out, lo, hi, new_lo, new_hi):
+    R = half.shape[0] - 1
+    if not padded[pr, pc] or half[0] < 0:
         return
-    out[R, R] = True
+    if target[pr, pc]:
+        if clear:
+            target[pr, pc] = False
+        else:
+            out[R, R] = True
     for swap in (False, True):
         for sign in (1, -1):
-            _quarter(padded, pr, pc, swap, sign, in_range, out, lo, hi, new_lo, new_hi)
+            _quarter(padded, pr, pc, swap, sign, half, target, clear, out, lo, hi, new_lo, new_hi)
 
 
 @nb.njit(**_JIT)
 def shadow_window(padded, pr, pc, in_range, out):
     """In place: ``out`` ((2R+1, 2R+1) bool) = the exact window of the cell (pr, pc) of
     ``padded`` (a sight mask with at least R blocked cells of margin), within ``in_range``
-    (same shape: the offsets within range). A blocked cell sees nothing."""
+    (same shape: the offsets within range, a disc). A blocked cell sees nothing."""
     lo, hi, new_lo, new_hi = _scratch(out.shape[0] // 2)
-    _window(padded, pr, pc, in_range, out, lo, hi, new_lo, new_hi)
+    out[:, :] = False
+    _cast(padded, pr, pc, _half_widths(in_range), padded, False, out, lo, hi, new_lo, new_hi)
 
 
 @nb.njit(**_JIT)
 def clear_seen(padded, todo, guards, in_range):
     """In place: the cells of ``todo`` (bool, the same padded layout as ``padded``) that any
-    guard (int (n, 2), cells of ``padded``) sees exactly are set False."""
-    S = in_range.shape[0]
-    R = S // 2
-    out = np.zeros((S, S), np.bool_)
+    guard (int (n, 2), cells of ``padded``) sees exactly are set False. Only cells still in
+    ``todo`` are tested; the shadows are cast in full."""
+    R = in_range.shape[0] // 2
+    half = _half_widths(in_range)
+    out = np.zeros((1, 1), np.bool_)
     lo, hi, new_lo, new_hi = _scratch(R)
     for g in range(guards.shape[0]):
-        pr, pc = guards[g, 0], guards[g, 1]
-        _window(padded, pr, pc, in_range, out, lo, hi, new_lo, new_hi)
-        for a in range(S):
-            for b in range(S):
-                if out[a, b]:
-                    todo[pr - R + a, pc - R + b] = False
+        _cast(padded, guards[g, 0], guards[g, 1], half, todo, True, out, lo, hi, new_lo, new_hi)
