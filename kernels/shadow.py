@@ -87,6 +87,8 @@ def _quarter(padded, pr, pc, swap, sign, half, target, clear, out, lo, hi, new_l
                 if h0 * new_hi[m - 1, 1] > new_hi[m - 1, 0] * h1:
                     new_hi[m - 1, 0], new_hi[m - 1, 1] = h0, h1
             else:
+                if m == new_lo.shape[0]:
+                    return False  # the buffers are full: the caller retries with larger ones
                 new_lo[m, 0], new_lo[m, 1], new_hi[m, 0], new_hi[m, 1] = l0, l1, h0, h1
                 m += 1
         lo, new_lo = new_lo, lo
@@ -95,11 +97,12 @@ def _quarter(padded, pr, pc, swap, sign, half, target, clear, out, lo, hi, new_l
         # all of the quarter's slopes [-1, 1] in one shadow: nothing farther is seen
         if n == 1 and lo[0, 0] < -lo[0, 1] and hi[0, 0] > hi[0, 1]:
             break
+    return True
 
 
 @nb.njit(**_JIT)
-def _scratch(R):
-    size = 2 * R * R + 4 * R + 4  # at most one interval per blocked cell of a quarter
+def _scratch(size):
+    """Buffers for ``size`` intervals (a cast that needs more returns False: retry larger)."""
     return (np.empty((size, 2), np.int64), np.empty((size, 2), np.int64),
             np.empty((size, 2), np.int64), np.empty((size, 2), np.int64))
 
@@ -122,7 +125,7 @@ def _half_widths(in_range):
 def _cast(padded, pr, pc, half, target, clear, out, lo, hi, new_lo, new_hi):
     R = half.shape[0] - 1
     if not padded[pr, pc] or half[0] < 0:
-        return
+        return True
     if target[pr, pc]:
         if clear:
             target[pr, pc] = False
@@ -130,7 +133,9 @@ def _cast(padded, pr, pc, half, target, clear, out, lo, hi, new_lo, new_hi):
             out[R, R] = True
     for swap in (False, True):
         for sign in (1, -1):
-            _quarter(padded, pr, pc, swap, sign, half, target, clear, out, lo, hi, new_lo, new_hi)
+            if not _quarter(padded, pr, pc, swap, sign, half, target, clear, out, lo, hi, new_lo, new_hi):
+                return False
+    return True
 
 
 @nb.njit(**_JIT)
@@ -138,9 +143,11 @@ def shadow_window(padded, pr, pc, in_range, out):
     """In place: ``out`` ((2R+1, 2R+1) bool) = the exact window of the cell (pr, pc) of
     ``padded`` (a sight mask with at least R blocked cells of margin), within ``in_range``
     (same shape: the offsets within range, a disc). A blocked cell sees nothing."""
-    lo, hi, new_lo, new_hi = _scratch(out.shape[0] // 2)
+    half = _half_widths(in_range)
+    size = 2 * out.shape[0] + 8
     out[:, :] = False
-    _cast(padded, pr, pc, _half_widths(in_range), padded, False, out, lo, hi, new_lo, new_hi)
+    while not _cast(padded, pr, pc, half, padded, False, out, *_scratch(size)):
+        size *= 2  # the cells set so far are seen: casting again only adds the rest
 
 
 @nb.njit(**_JIT)
@@ -151,6 +158,9 @@ def clear_seen(padded, todo, guards, in_range):
     R = in_range.shape[0] // 2
     half = _half_widths(in_range)
     out = np.zeros((1, 1), np.bool_)
-    lo, hi, new_lo, new_hi = _scratch(R)
+    size = 4 * R + 8
+    lo, hi, new_lo, new_hi = _scratch(size)
     for g in range(guards.shape[0]):
-        _cast(padded, guards[g, 0], guards[g, 1], half, todo, True, out, lo, hi, new_lo, new_hi)
+        while not _cast(padded, guards[g, 0], guards[g, 1], half, todo, True, out, lo, hi, new_lo, new_hi):
+            size *= 2  # the cells cleared so far are seen: casting again clears the rest
+            lo, hi, new_lo, new_hi = _scratch(size)

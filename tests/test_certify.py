@@ -54,7 +54,7 @@ def test_shadow_casting_is_the_segment_relation():
     random maps, ranges and guards (blocked guards, map edges and corner passes included)."""
     from gridplan.certify import _in_range
     from gridplan.kernels.exact import segments_from
-    from gridplan.kernels.shadow import shadow_window
+    from gridplan.kernels.shadow import _cast, _half_widths, _scratch, shadow_window
 
     rng = np.random.default_rng(1)
     for _ in range(150):
@@ -71,6 +71,12 @@ def test_shadow_casting_is_the_segment_relation():
             want = np.zeros_like(got)
             want[tuple((offsets[seen] + R).T)] = True
             assert (got == want).all()
+            tiny = np.zeros_like(got)  # buffers of one interval: retried larger, the same window
+            size = 1
+            while not _cast(padded, g[0] + R + 1, g[1] + R + 1, _half_widths(_in_range(range_px)), padded, False,
+                            tiny, *_scratch(size)):
+                size *= 2
+            assert (tiny == want).all()
 
 
 def test_certify_equals_the_pairwise_relation():
