@@ -131,12 +131,13 @@ def test_paths_never_cross_a_raw_blocked_cell(shared_maps):
 
 
 def test_defaults_leave_a_drawn_plan_unchanged():
-    """Map B is drawn: nothing is a sliver or a speck, so the defaults plan exactly as raw."""
+    """Map B is drawn: nothing is a sliver or a speck, so the defaults plan exactly as raw
+    (no routing time limit: routes a budget ended would depend on the machine's load)."""
     from gridplan.maps import default_map_path
 
     path = default_map_path().with_name("B.yaml")
-    cleaned = plan(path, PlanParams(range_m=3.0, robots=2, routings=2))
-    raw = plan(path, PlanParams(range_m=3.0, robots=2, routings=2, map=RAW))
+    cleaned = plan(path, PlanParams(range_m=3.0, robots=2, routings=2, time_limit_s=None))
+    raw = plan(path, PlanParams(range_m=3.0, robots=2, routings=2, map=RAW, time_limit_s=None))
     assert np.array_equal(cleaned.guards_rc, raw.guards_rc)
     assert [r.guards for r in cleaned.robots] == [r.guards for r in raw.robots]
     assert cleaned.certificate["raw_fraction"] == raw.certificate["raw_fraction"] == 1.0
