@@ -59,8 +59,8 @@ def map_reduction(shape, ax) -> int:
 
 
 def _block_count(mask: np.ndarray, f: int) -> np.ndarray:
-    """Cells of ``mask`` in each ``f`` x ``f`` block (blocks past the map's edge hold fewer),
-    summed from ``f * f`` strided views."""
+    """Sum of ``mask`` (bool, or small unsigned values) over each ``f`` x ``f`` block (blocks
+    past the map's edge hold fewer cells), from ``f * f`` strided views."""
     H, W = mask.shape
     out = np.zeros((-(-H // f), -(-W // f)), dtype=np.uint32)
     for i in range(f):
@@ -70,34 +70,61 @@ def _block_count(mask: np.ndarray, f: int) -> np.ndarray:
     return out
 
 
+def _block_cells(shape, f: int) -> np.ndarray:
+    """Cells in each ``f`` x ``f`` block of a map of ``shape`` (fewer past its edge)."""
+    rows = np.minimum(f, shape[0] - f * np.arange(-(-shape[0] // f)))
+    cols = np.minimum(f, shape[1] - f * np.arange(-(-shape[1] // f)))
+    return np.outer(rows, cols)
+
+
+_GREY = np.array([1.0, 0.6, 0.25])    # free, unknown, blocked
+
+
 def map_image(grid, *, reachable=None, marks=(), factor: int = 1) -> np.ndarray:
     """The map layer as an RGBA uint8 image of ``ceil(H / factor) x ceil(W / factor)`` pixels:
     blocked dark, unknown grey, free white, ``reachable`` tinted, each pixel the mean colour of
     the cells of its ``factor`` x ``factor`` block; a block that holds any cell of a mark shows
     the mark (``marks``: (bool mask, rgb) pairs, painted in order)."""
     free = np.asarray(grid.free, dtype=bool)
-    # each cell one of six colours: (free, unknown, blocked) x (plain, tinted)
+    # each cell one of three greys, tinted towards REACHABLE_RGB where reachable
     kind = np.where(free, np.uint8(0), np.uint8(2))
     if grid.unknown is not None:
         np.copyto(kind, np.uint8(1), where=np.asarray(grid.unknown, dtype=bool))
-    if reachable is not None:
-        kind += np.asarray(reachable, dtype=bool).view(np.uint8) * np.uint8(3)
-    grey = np.array([1.0, 0.6, 0.25])[:, None] * np.ones(3)
-    colours = np.vstack([grey, (1 - REACHABLE_ALPHA) * grey + REACHABLE_ALPHA * np.asarray(REACHABLE_RGB)])
+    tint = None if reachable is None else np.asarray(reachable, dtype=bool)
     if factor == 1:
+        if tint is not None:
+            kind += tint.view(np.uint8) * np.uint8(3)
+        grey = _GREY[:, None] * np.ones(3)
+        colours = np.vstack([grey, (1 - REACHABLE_ALPHA) * grey + REACHABLE_ALPHA * np.asarray(REACHABLE_RGB)])
         rgb = np.rint(colours * 255).astype(np.uint8)[kind]
-    else:  # the mean colour of a block from the count of each kind of cell in it
-        present = np.flatnonzero(np.bincount(kind.ravel(), minlength=6))
-        counts = np.stack([_block_count(kind == k, factor) for k in present], axis=-1).astype(np.float32)
-        rgb = np.rint(counts @ (255 * colours[present]).astype(np.float32) / counts.sum(axis=-1, keepdims=True))
-        rgb = rgb.astype(np.uint8)
+    else:
+        rgb = _block_colours(kind, tint, factor)
     for mask, colour in marks:
-        r, c = np.nonzero(np.asarray(mask, dtype=bool))
-        rgb[r // factor, c // factor] = np.rint(np.asarray(colour) * 255).astype(np.uint8)
+        mask = np.asarray(mask, dtype=bool)
+        rgb[mask if factor == 1 else _block_count(mask, factor) > 0] = np.rint(np.asarray(colour) * 255).astype(np.uint8)
     image = np.empty((*rgb.shape[:2], 4), dtype=np.uint8)
     image[..., :3] = rgb
     image[..., 3] = 255
     return image
+
+
+def _block_colours(kind: np.ndarray, tint: np.ndarray | None, f: int) -> np.ndarray:
+    """The mean colour (rounded, uint8 RGB) of each ``f`` x ``f`` block of cells of grey
+    ``_GREY[kind]``, tinted where ``tint``: a cell's colour is ``g + t * alpha * (RGB - g)``,
+    so a block's mean needs only the sums of ``g``, of ``t * g`` and of ``t`` (integers:
+    4 * 255 * g is whole)."""
+    grey4 = np.rint(_GREY * 4 * 255).astype(np.uint16)[kind]
+    quarter_n = 4 * _block_cells(kind.shape, f).astype(np.float32)
+    base = _block_count(grey4, f) / quarter_n                         # the mean grey, 0-255
+    rgb = np.empty((*base.shape, 3), dtype=np.uint8)
+    if tint is None:
+        rgb[...] = np.rint(base)[..., None]
+        return rgb
+    t = _block_count(tint, f) / (quarter_n / 4)                       # the tinted share
+    base -= REACHABLE_ALPHA * (_block_count(np.where(tint, grey4, np.uint16(0)), f) / quarter_n)
+    for c, v in enumerate(REACHABLE_RGB):
+        rgb[..., c] = np.rint(base + np.float32(REACHABLE_ALPHA * 255 * v) * t)
+    return rgb
 
 
 def plot_map(grid, *, reachable=None, start_xy=None, marks=(), ax=None):
@@ -113,8 +140,9 @@ def plot_map(grid, *, reachable=None, start_xy=None, marks=(), ax=None):
     x0, x1, y0, y1 = _extent(grid)
     H, W = grid.shape
     h, w = image.shape[:2]          # blocks past the edge reach beyond the map by < f cells
+    # "none": Agg draws it as "nearest" (the same pixels), SVG embeds it as it is (no resampling)
     ax.imshow(image, extent=[x0, x0 + w * f * grid.resolution_m, y1 - h * f * grid.resolution_m, y1],
-              interpolation="nearest")
+              interpolation="none")
     if (h * f, w * f) != (H, W):
         ax.set_xlim(x0, x1)
         ax.set_ylim(y0, y1)
