@@ -31,6 +31,7 @@ import cv2
 import numpy as np
 
 from gridplan.errors import ParamError
+from gridplan.regions import components
 
 DEFAULT_CLEAN_M = 0.15
 DEFAULT_SPECK_M2 = 0.02
@@ -116,12 +117,10 @@ def transparent_specks(free: np.ndarray, max_cells: int) -> tuple[np.ndarray, in
     blocked = np.ascontiguousarray(~free).view(np.uint8)
     if max_cells <= 1 or not blocked.any():
         return np.zeros(free.shape, dtype=bool), 0
-    n, labels, stats, _ = cv2.connectedComponentsWithStats(blocked, connectivity=8, ltype=cv2.CV_32S)
-    H, W = free.shape
-    x, y, w, h, area = (stats[:, i] for i in range(5))
-    inner = (x > 0) & (y > 0) & (x + w < W) & (y + h < H)
-    speck = inner & (area < max_cells)
+    _, labels, area = components(blocked)
+    speck = area < max_cells
     speck[0] = False  # label 0 is the free space
+    speck[labels[[0, -1]]] = speck[labels[:, [0, -1]]] = False     # touching a map border
     return speck[labels], int(np.count_nonzero(speck))
 
 

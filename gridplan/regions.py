@@ -45,6 +45,20 @@ def component_of(mask: np.ndarray, rc) -> np.ndarray:
                                         ltype=cv2.CV_32S)
     return labels == labels[rc]
 
+
+def components(mask: np.ndarray) -> tuple[int, np.ndarray, np.ndarray]:
+    """``(n, labels, areas)``: the 8-connected components of ``mask`` as OpenCV labels them
+    (int32, 0 off the mask) and each label's cell count (label 0 too): the labels of
+    ``cv2.connectedComponentsWithStats``, whose statistics pass takes 4x the labelling.
+
+    >>> n, labels, areas = components(np.array([[1, 0, 1], [0, 0, 1]], bool))
+    >>> n, areas.tolist()
+    (3, [3, 1, 2])
+    """
+    n, labels = cv2.connectedComponents(np.ascontiguousarray(mask).view(np.uint8), connectivity=8,
+                                        ltype=cv2.CV_32S)
+    return n, labels, np.bincount(labels.ravel(), minlength=n)
+
 @dataclasses.dataclass(frozen=True)
 class Region:
     """One free region: its number, kind (``KINDS``), size, and its cell farthest from any
@@ -98,11 +112,11 @@ def label_regions(grid: GridMap, clearance_px: np.ndarray | None = None) -> Regi
     blocked cell, e.g. ``Workspace.distance_to_wall_m / resolution_m``) picks each region's
     point, computed here when None."""
     free = grid.free
-    n, labels, stats, _ = cv2.connectedComponentsWithStats(free.view(np.uint8), connectivity=8, ltype=cv2.CV_32S)
+    n, labels, areas = components(free)
     if clearance_px is None:
         padded = cv2.copyMakeBorder(free.view(np.uint8), 1, 1, 1, 1, cv2.BORDER_CONSTANT, value=0)
         clearance_px = cv2.distanceTransform(padded, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)[1:-1, 1:-1]
-    areas = stats[1:, cv2.CC_STAT_AREA]
+    areas = areas[1:]
     order = np.argsort(-areas, kind="stable")          # cv2 labels come in row-major order
     relabel = np.zeros(n, np.int32)
     relabel[1 + order] = np.arange(1, n, dtype=np.int32)

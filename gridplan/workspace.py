@@ -20,7 +20,7 @@ import numpy as np
 from gridplan.cleanup import CleanMap
 from gridplan.errors import MapError, ParamError
 from gridplan.maps import GridMap
-from gridplan.regions import Regions, component_of, label_regions
+from gridplan.regions import Regions, component_of, components, label_regions
 from gridplan.zones import Zones, check_start, keepout_clearance_m, reachable_cells, zone_targets
 
 log = logging.getLogger(__name__)
@@ -175,7 +175,8 @@ def make_workspace(grid: GridMap, depot_xy=None, robot_radius_m: float = 0.0, cl
     else:
         depot_rc = _depot_cell(grid, depot_xy, fits, clearance_m, radius_m, "start 1" if several else "depot_xy",
                                zones, keepout_m)
-    reachable = component_of(grid.free, depot_rc) if zones is None else reachable_cells(zones, grid.free, depot_rc)
+    # the depot's free component is its region (one labelling less)
+    reachable = regions.mask(regions.labels[depot_rc]) if zones is None else reachable_cells(zones, grid.free, depot_rc)
     cspace = component_of(fits & reachable, depot_rc)
     docks_rc = None
     if several:
@@ -250,8 +251,8 @@ def _default_depot(fits: np.ndarray, clearance_m: np.ndarray, within: np.ndarray
     when the robot fits somewhere in `within`)."""
     if within is not None and (fits & within).any():
         fits = fits & within
-    n, labels, stats, _ = cv2.connectedComponentsWithStats(fits.view(np.uint8), connectivity=8, ltype=cv2.CV_32S)
-    largest = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+    _, labels, areas = components(fits)
+    largest = 1 + int(np.argmax(areas[1:]))
     score = np.where(labels == largest, clearance_m, -1.0)
     r, c = np.unravel_index(int(np.argmax(score)), score.shape)
     return int(r), int(c)

@@ -65,3 +65,27 @@ def test_a_tile_decodes_to_its_pixels():
     tile[::7, ::3] = 2
     decoded = cv2.imdecode(np.frombuffer(base64.b64decode(_png(tile)), np.uint8), cv2.IMREAD_UNCHANGED)
     assert decoded.dtype == np.uint8 and (decoded == tile).all()
+
+
+def test_specks_and_skips_as_with_the_statistics_pass():
+    """The map stage's cheaper calls give what the slower ones gave: specks (blocked components
+    under the size touching no border) and the march's Chebyshev skips."""
+    from scipy import ndimage
+
+    from gridplan.cleanup import transparent_specks
+    from gridplan.los import _padded, pad_blocked
+
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        free = rng.random((rng.integers(2, 40), rng.integers(2, 40))) < rng.uniform(0.3, 0.9)
+        blocked = (~free).view(np.uint8)
+        n, labels, stats, _ = cv2.connectedComponentsWithStats(blocked, connectivity=8, ltype=cv2.CV_32S)
+        x, y, w, h, area = stats.T
+        speck = (x > 0) & (y > 0) & (x + w < free.shape[1]) & (y + h < free.shape[0]) & (area < 5)
+        speck[0] = False
+        mask, count = transparent_specks(free, 5)
+        assert count == speck.sum() and (mask == speck[labels]).all()
+        padded = _padded(free)
+        want = np.where(padded, np.maximum(ndimage.distance_transform_cdt(padded, metric="chessboard") - 1, 1), 0)
+        skip, skip_t = pad_blocked(free)
+        assert skip.dtype == np.int32 and (skip == want).all() and (skip_t == want.T).all()
