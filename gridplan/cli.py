@@ -385,15 +385,20 @@ def _cmd_plan(args) -> int:
     with _signals_held():    # jaxlib's C++ start-up aborts the process if a signal's exception crosses it
         from gridplan.numba_cache import FIRST_RUN_NOTE, PLAN_MODULES, kernel_state
         from gridplan.plan import plan as run_plan
+        from gridplan.warmup import import_in_background
 
         if not args.quiet and not kernel_state(PLAN_MODULES).complete:
             print(f"gridplan: {FIRST_RUN_NOTE}", file=sys.stderr, flush=True)
 
+    # the pictures' libraries load on the second core while the planner works (gridplan.warmup)
+    warmup = import_in_background() if {"png", "svg", "html"} & set(formats) else None
     result = run_plan(grid, params, progress=not args.quiet and sys.stderr.isatty())
     # everything rendered before anything is written (matplotlib's extensions load here), and
     # a stop signal received so far writes nothing
     with _signals_held():
         files = render_files(result, formats)
+    if warmup is not None:
+        warmup.join()
     mask_files = {}
     if args.write_keepout:
         mask_files = keepout_mask_files(result.grid, result.workspace.zones.keepout, Path(args.write_keepout))
