@@ -9,7 +9,8 @@ with stamps around the planner and the outputs), split into:
   reading the persistent cache; ``jax.monitoring`` events, inside the stages);
 - ``plan``: reading the arguments and the map and planning, less ``compile``;
 - ``outputs``: rendering and writing every file (``plan.png`` and ``plan.svg`` among them);
-- ``exit``: the rest (interpreter tear-down).
+- ``exit``: the rest (the command's last steps, its forked child ending; the harness's parent,
+  which imported the planner to stamp it, leaves by ``os._exit`` as the script's light parent would).
 
 ``cold``: a fresh, empty compile cache folder (``GRIDPLAN_CACHE_DIR``; a user's first run;
 numba's own cache stays warm); ``warm``: the same folder again. ``api``: a process running
@@ -46,7 +47,7 @@ CASES = {  # name: (map, resolution, range, robots, routings, target s warm, col
 }
 
 CLI_CHILD = """
-import json, sys, time
+import json, os, sys, time
 import gridplan.cli, gridplan.outputs, importlib
 P = importlib.import_module("gridplan.plan")
 stamps = {"imported": time.time()}
@@ -65,7 +66,9 @@ def write(*a, **k):  # the last file written is the end of the command's work
     open(STAMPS, "w").write(json.dumps(stamps))
 P.plan, gridplan.outputs.render_files, gridplan.outputs.atomic_write = plan, render, write
 STAMPS = sys.argv.pop(1)
-sys.exit(gridplan.cli.main())   # argv None: the program as the gridplan script runs it
+status = gridplan.cli.main()   # argv None: the program as the gridplan script runs it
+sys.stdout.flush(); sys.stderr.flush()
+os._exit(status)   # the script's parent imports no planner: no JAX tear-down at its exit (0.5-0.9 s)
 """
 
 API_CHILD = """
