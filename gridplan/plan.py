@@ -15,7 +15,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-from tqdm.auto import tqdm
 
 from gridplan.alerts import plan_warnings
 from gridplan.cleanup import map_cleanup
@@ -233,7 +232,12 @@ def plan(map_or_path=None, params: PlanParams | None = None, *, progress: bool =
     best = None
     runs: list[RunRecord] = []
     seeds = range(params.seed, params.seed + params.placements)
-    for p_seed in tqdm(seeds, desc="placements", unit="placement", disable=not progress, leave=False):
+    ordered = seeds
+    if progress:        # tqdm's import (~40 ms of start-up) only for a progress bar
+        from tqdm.auto import tqdm
+
+        ordered = tqdm(seeds, desc="placements", unit="placement", leave=False)
+    for p_seed in ordered:
         placed = place_guards(ws, params, p_seed, planning)
         t0 = time.perf_counter()
         result = route_guards(placed, params.robots, routing_seeds, params)
