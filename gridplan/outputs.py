@@ -55,6 +55,7 @@ import io
 import json
 import os
 import secrets
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -363,13 +364,21 @@ def render_files(plan, formats=FORMATS) -> dict[str, bytes]:
         for k, route in enumerate(plan.robots):     # a re-plan's robot away from its dock drives home
             if _active(plan, k) and (route.guards or plan.replan is not None):
                 files[f"waypoints_robot{k + 1}.yaml"] = nav2_waypoints(plan, k)
-    pictures = _figure_bytes(plan, [fmt for fmt in ("png", "svg") if fmt in formats])
-    files.update({f"plan.{fmt}": data for fmt, data in pictures.items()})
-    if "html" in formats:  # the page viewer (gridplan.viewer), beside plan.png
-        from gridplan.viewer import render_html
-
-        files["plan.html"] = render_html(plan, data)
+    # the page viewer (gridplan.viewer) on a second thread while matplotlib draws: its NumPy
+    # and OpenCV work releases the GIL (the same bytes, in the same order of files)
+    with ThreadPoolExecutor(1, thread_name_prefix="gridplan-page") as pool:
+        page = pool.submit(_page, plan, data) if "html" in formats else None
+        pictures = _figure_bytes(plan, [fmt for fmt in ("png", "svg") if fmt in formats])
+        files.update({f"plan.{fmt}": data for fmt, data in pictures.items()})
+        if page is not None:
+            files["plan.html"] = page.result()
     return files
+
+
+def _page(plan, data: dict) -> bytes:
+    from gridplan.viewer import render_html
+
+    return render_html(plan, data)
 
 
 def remove_stale_waypoints(out_dir: Path, files) -> list[Path]:
