@@ -104,7 +104,7 @@ def find_cycle(graph: dict[str, set[str]]) -> list[str] | None:
 def test_graph_sees_the_pipeline():
     graph = import_graph()
     assert "gridplan.geodesic.matrix" in graph["gridplan.geodesic"]
-    assert "gridplan.los" in graph["gridplan.certify"]
+    assert "gridplan.kernels.shadow" in graph["gridplan.certify"]
 
 
 def test_cycle_finder():
