@@ -84,3 +84,61 @@ def test_cpu_runs_numba_and_bad_backend_is_refused():
     with pytest.raises(ValueError, match="backend"):
         som_routes(np.random.default_rng(0).random((6, 2)), None, depot=0, m=2, seeds=[0],
                    backend="torch")
+
+
+@pytest.mark.parametrize("mode", ["euclidean", "graph"])
+def test_block_bounded_winner_is_the_full_scans(mode):
+    """``_winner`` scans only the blocks whose bound is not above the best score: it finds the
+    full scan's winner (lowest score, ties to the lowest ring rank, then the lowest slot) on
+    random states with inhibited neurons and exact ties across rings and blocks."""
+    rng = np.random.default_rng(5)
+    m, M, N = 3, 50, 40                       # 4 blocks a ring, the last one partial
+    xy = (rng.random((N, 2)) * 10).astype(np.float32)
+    euclid = np.linalg.norm(xy[:, None].astype(float) - xy[None], axis=-1)
+    detour = rng.random((N, N))
+    dist = (euclid * (1 + 0.5 * (detour + detour.T))).astype(np.float32)   # >= Euclidean
+    prob = host_problem(xy.astype(float), dist.astype(float), depot=0)
+    c_lb, slack = som_numba.bound_terms(prob, mode)
+    graph = mode == "graph"
+    ia, ib = rng.integers(0, N, (m, M)).astype(np.int32), rng.integers(0, N, (m, M)).astype(np.int32)
+    fx, fy = rng.random((m, M)).astype(np.float32), rng.random((m, M)).astype(np.float32) * 10
+    if graph:
+        fy = prob.dist[ia, ib]
+        fx[0, 3:8] = 1                        # at their end points ib: distance 0 from there
+    fx[1, 30:35], fy[1, 30:35], ia[1, 30:35], ib[1, 30:35] = fx[0, 3:8], fy[0, 3:8], ia[0, 3:8], ib[0, 3:8]
+    fx[0, 40:45], fy[0, 40:45], ia[0, 40:45], ib[0, 40:45] = fx[0, 3:8], fy[0, 3:8], ia[0, 3:8], ib[0, 3:8]
+    gx, gy = (np.zeros((m, M), np.float32), np.zeros((m, M), np.float32)) if graph else (fx, fy)
+    nblk = -(-M // som_numba._BLOCK)
+    box = [np.zeros((m, nblk), np.float32) for _ in range(4)]
+    for r in range(m):
+        if graph:
+            som_numba._proxies(prob.xy, ia, ib, fx, r, 0, M, gx, gy)
+        som_numba._rebox(gx, gy, r, 0, M, *box)
+    score = np.zeros((m, M), np.float32)
+    lb = np.zeros(m * nblk, np.int32)
+    tied = 0
+    for trial in range(60):
+        x = int(rng.integers(0, N))
+        px, py = prob.xy[x]
+        if trial % 3 == 0:                    # a copied neuron's place: a tie at score 0
+            s = 3 + trial % 5
+            x = int(ib[0, s])
+            px, py = (prob.xy[x, 0], prob.xy[x, 1]) if graph else (fx[0, s], fy[0, s])
+        penalty = np.where(rng.random((m, M)) < 0.3, np.float32(np.inf), np.float32(0))
+        weight = rng.choice([0.5, 1, 2], m).astype(np.float32) if trial % 4 == 1 else np.ones(m, np.float32)
+        rank_of = rng.permutation(m).astype(np.int64)
+        r, j = som_numba._winner(graph, px, py, prob.dist, x, fx, fy, ia, ib, penalty, weight,
+                                 score, score.view(np.int32), rank_of, c_lb, slack, *box, lb,
+                                 lb.view(np.float32))
+        full = np.zeros((m, M), np.float32)      # every neuron's score by the kernel's arithmetic
+        for q in range(m):
+            if graph:
+                som_numba._graph_block(prob.dist, x, ia, ib, fx, fy, penalty, weight[q], q, 0, M,
+                                       full, full.view(np.int32))
+            else:
+                som_numba._point_block(px, py, fx, fy, penalty, weight[q], q, 0, M, full,
+                                       full.view(np.int32))
+        ties = np.argwhere(full == full.min())
+        tied += len(ties) > 1
+        assert (r, j) == min(((int(a), int(b)) for a, b in ties), key=lambda t: (rank_of[t[0]], t[1]))
+    assert tied >= 10
