@@ -162,7 +162,7 @@ def _ring_length(graph, fx, fy, ia, ib, link, r, M, xy, dist, dock):
 _SCAN = dict(cache=True, nogil=True, fastmath={"contract", "nnan", "nsz"})   # exact here
 
 
-@nb.njit(**_JIT)
+@nb.njit(**_JIT, inline="always")
 def _min_int(bits):
     """The smallest of int32 ``bits`` (vectorised)."""
     low = bits[0]
@@ -171,11 +171,13 @@ def _min_int(bits):
     return low
 
 
-# The winner search reads rows of (m, M) arrays by ring index ``r`` (no row views: each view is
-# a reference count taken and given back, most of a short helper's cost). Scores are compared
+# The winner search and the move read rows of (m, M) arrays by ring index ``r`` (no row views:
+# each view is a reference count taken and given back, most of a short helper's cost), and
+# their helpers are inlined into the presentation loop (numba's IR inlining: 1.3x Euclidean;
+# the graph block scan stays a call, inlined it was no faster). Scores are compared
 # as their int32 bits (``bits``, a view of ``score``), which order non-negative floats, inf
 # included, as the floats: an integer min, which LLVM vectorises (a float min it does not).
-@nb.njit(**_SCAN)
+@nb.njit(**_SCAN, inline="always")
 def _point_block(px, py, fx, fy, penalty, w, r, lo, hi, score, bits):
     """``score[r, lo:hi] = w * |(px, py) - neuron| + penalty``; returns their smallest bits."""
     for j in range(lo, hi):
@@ -201,7 +203,7 @@ def _graph_block(dist, x, ia, ib, fx, fy, penalty, w, r, lo, hi, score, bits):
     return low
 
 
-@nb.njit(**_SCAN)
+@nb.njit(**_SCAN, inline="always")
 def _block_bounds(px, py, weight, c_lb, slack, bx0, bx1, by0, by1, lbf):
     """Each block's score bound ``weight * c_lb * (|(px, py) - box| - slack)`` into ``lbf``
     (float32, flat ``ring * blocks + block``)."""
@@ -215,7 +217,7 @@ def _block_bounds(px, py, weight, c_lb, slack, bx0, bx1, by0, by1, lbf):
             lbf[r * nblk + q] = w * max(np.sqrt(dx * dx + dy * dy) - slack, zero)
 
 
-@nb.njit(**_SCAN)
+@nb.njit(**_SCAN, inline="always")
 def _rebox(gx, gy, r, lo, hi, bx0, bx1, by0, by1):
     """The bounding boxes of ring ``r``'s blocks that hold slots ``lo..hi-1`` of the (proxy)
     positions ``gx, gy``."""
@@ -229,7 +231,7 @@ def _rebox(gx, gy, r, lo, hi, bx0, bx1, by0, by1):
         bx0[r, q], bx1[r, q], by0[r, q], by1[r, q] = x0, x1, y0, y1
 
 
-@nb.njit(**_JIT)
+@nb.njit(**_JIT, inline="always")
 def _proxies(xy, ia, ib, fx, r, lo, hi, gx, gy):
     """Graph neurons' proxies, slots ``lo..hi-1`` of ring ``r``: ``xy[a] + t (xy[b] - xy[a])``,
     within ``D[p, x] / c`` of every point ``x`` for a metric ``D >= c |.|`` (``D[a, b]`` the
@@ -240,7 +242,7 @@ def _proxies(xy, ia, ib, fx, r, lo, hi, gx, gy):
         gy[r, k] = xy[a, 1] + t * (xy[b, 1] - xy[a, 1])
 
 
-@nb.njit(**_JIT)
+@nb.njit(**_JIT, inline="always")
 def _renew(graph, xy, ia, ib, fx, gx, gy, r, k0, w, bx0, bx1, by0, by1):
     """Slots ``k0 .. k0 + w - 1`` (mod the ring) of ring ``r`` changed: their proxies (graph)
     and the boxes of their blocks renewed."""
@@ -252,7 +254,7 @@ def _renew(graph, xy, ia, ib, fx, gx, gy, r, k0, w, bx0, bx1, by0, by1):
             _rebox(gx, gy, r, lo, hi, bx0, bx1, by0, by1)
 
 
-@nb.njit(**_JIT)
+@nb.njit(**_JIT, inline="always")
 def _winner(graph, px, py, dist, x, fx, fy, ia, ib, penalty, weight, score, bits, rank_of, c_lb,
             slack, bx0, bx1, by0, by1, lb, lbf):
     """The full scan's winner ``(ring, slot)``: the lowest score, ties to the lowest ring rank,
@@ -285,7 +287,7 @@ def _winner(graph, px, py, dist, x, fx, fy, ia, ib, penalty, weight, score, bits
             best, best_rank, br, bj = low, rank_of[r], r, j
 
 
-@nb.njit(**_JIT)
+@nb.njit(**_JIT, inline="always")
 def _move_points(fx, fy, r, px, py, frac_window, k0):
     """Euclidean move: slot ``k0 + e`` (mod the ring) of ring ``r`` by ``frac_window[e]`` of the
     way to ``(px, py)``; returns the first and last ``e`` whose neuron changed (``last < first``:
@@ -303,7 +305,7 @@ def _move_points(fx, fy, r, px, py, frac_window, k0):
     return first, last
 
 
-@nb.njit(**_JIT)
+@nb.njit(**_JIT, inline="always")
 def _point_links(fx, fy, link, r, k0, window):
     """Euclidean links of ring ``r`` that touch slots ``k0 .. k0 + window - 1`` (mod the ring)
     renewed."""
