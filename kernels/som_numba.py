@@ -233,9 +233,9 @@ def _rebox(gx, gy, r, lo, hi, bx0, bx1, by0, by1):
 
 @nb.njit(**_JIT, inline="always")
 def _proxies(xy, ia, ib, fx, r, lo, hi, gx, gy):
-    """Graph neurons' proxies, slots ``lo..hi-1`` of ring ``r``: ``xy[a] + t (xy[b] - xy[a])``,
-    within ``D[p, x] / c`` of every point ``x`` for a metric ``D >= c |.|`` (``D[a, b]`` the
-    neuron's path length), so a box around proxies bounds the graph distances."""
+    """Graph neurons' proxies, slots ``lo..hi-1`` of ring ``r``: ``p = xy[a] + t (xy[b] - xy[a])``.
+    Where ``D >= c |xy_i - xy_j|`` (and the path length is ``D[a, b]``), the neuron's distance
+    to any point ``x`` is at least ``c |p - xy[x]|``: a box around proxies bounds the scores."""
     for k in range(lo, hi):
         a, b, t = ia[r, k], ib[r, k], fx[r, k]
         gx[r, k] = xy[a, 0] + t * (xy[b, 0] - xy[a, 0])
