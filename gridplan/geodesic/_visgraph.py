@@ -6,7 +6,8 @@ from scipy import sparse
 from scipy.spatial import cKDTree
 
 from gridplan.geodesic._corners import Corners
-from gridplan.los import segments_free_doubled
+from gridplan.geodesic._trees import run_sliced
+from gridplan.kernels.geodesic_numba import segments_free_pairs
 
 _CHUNK_PAIRS = 1 << 21
 _PRUNE_PASSES = 3
@@ -40,13 +41,14 @@ def _tangent_both(corners: Corners, ia: np.ndarray, ib: np.ndarray) -> np.ndarra
 
 
 def _free_pairs(blocked, blocked_t, xy2, a, b):
-    """The pairs (a, b) of node indices whose segment is free, checked in chunks."""
-    keep = []
-    for s in range(0, a.size, _CHUNK_PAIRS):
-        aa, bb = a[s:s + _CHUNK_PAIRS], b[s:s + _CHUNK_PAIRS]
-        ok = segments_free_doubled(blocked, blocked_t, xy2[aa], xy2[bb])
-        keep.append(np.stack([aa[ok], bb[ok]], axis=1))
-    return np.concatenate(keep) if keep else np.zeros((0, 2), np.int64)
+    """The pairs (a, b) of node indices whose segment is free (numba, slices in threads)."""
+    ok = np.zeros(a.size, dtype=bool)
+
+    def work(lo, hi):
+        ok[lo:hi] = segments_free_pairs(blocked, blocked_t, xy2[a[lo:hi]], xy2[b[lo:hi]])
+
+    run_sliced(a.size, work)
+    return np.stack([a[ok], b[ok]], axis=1).astype(np.int64)
 
 
 def _drop_dead_ends(e: np.ndarray, xy2: np.ndarray, quad: np.ndarray, n: int) -> np.ndarray:

@@ -4,7 +4,7 @@ The method: a visibility graph whose nodes are the points and the convex corners
 blocked region (lattice points where one of the four cells is blocked, or two diagonal ones),
 with an edge wherever the straight segment is free (:mod:`gridplan.los`: it stays in closed
 free cells; touching a corner is allowed) and taut at its corner ends; then Dijkstra from every
-point (``scipy.sparse.csgraph``). Every length is the length of the polyline that ``path``
+point (numba, ``_trees``). Every length is the length of the polyline that ``path``
 returns, and every segment of it is checked exactly, in integer arithmetic.
 
 Accuracy: in exact mode (``corner_radius_px=inf``, the default up to ``EXACT_MAX_CORNERS``
@@ -45,7 +45,8 @@ from scipy.sparse import csgraph
 from gridplan.errors import GridplanError, ParamError
 from gridplan.geodesic._corners import find_corners
 from gridplan.geodesic._fallback import grid_path
-from gridplan.geodesic._shortcut import mark_paths, taut_trees
+from gridplan.geodesic._shortcut import taut_trees
+from gridplan.geodesic._trees import shortest_trees, tree_nodes
 from gridplan.geodesic._visgraph import build_graph
 from gridplan.los import pad_blocked_cone
 
@@ -147,9 +148,10 @@ def distance_matrix(cspace, points_rc, *, corner_radius_px: float | None = None
                              SHORTCUT_MAX_PX if many else np.inf)
     if not exact:
         xy2, graph = _core_graph(xy2, graph, len(uniq))
-    dist, pred = csgraph.dijkstra(graph, directed=True, indices=np.arange(len(uniq)),
-                                  return_predecessors=True)
-    pred = pred.astype(np.int32)
+    # the trees used: the smaller point's to the larger (exact), or both trees of each pair
+    # pulled taut (radius mode, up to SHORTCUT_MAX_PX apart with many points)
+    stop_px = -1.0 if exact else SHORTCUT_MAX_PX * (1 + 1e-9) if many else np.inf
+    dist, pred = shortest_trees(graph, np.arange(len(uniq)), len(uniq), stop_px)
     rows, cols = np.indices((len(uniq), len(uniq)))
     tree_uu = np.minimum(rows, cols)  # by default the smaller cell's tree
     dist_uu = dist[tree_uu, rows + cols - tree_uu]
@@ -161,10 +163,7 @@ def distance_matrix(cspace, points_rc, *, corner_radius_px: float | None = None
         taut_uu = np.isfinite(dist_uu) & (rows != cols)
         if many:
             taut_uu &= dist_uu <= SHORTCUT_MAX_PX
-        src, dst = np.nonzero(taut_uu)
-        anchors, short = taut_trees(blocked, blocked_t, xy2, pred, src, dst)
-        taut_len = np.full(dist_uu.shape, np.inf)
-        taut_len[src, dst] = short
+        anchors, taut_len = taut_trees(blocked, blocked_t, xy2, pred, taut_uu)
         own = (taut_len < taut_len.T) | ((taut_len == taut_len.T) & (rows < cols))
         tree_uu = np.where(taut_uu, np.where(own, rows, cols), tree_uu)
         dist_uu = np.where(taut_uu, np.minimum(taut_len, taut_len.T), dist_uu)
@@ -196,14 +195,8 @@ def _core_graph(xy2, graph, n):
     _, comp = csgraph.connected_components(graph, directed=False)
     _, first = np.unique(comp[:n], return_index=True)
     sources = np.union1d(_spread(xy2[:n], CORE_SOURCES), first)
-    keep = np.zeros(graph.shape[0], dtype=bool)
+    keep = tree_nodes(graph, sources, n) | tree_nodes(graph, np.arange(n), n, CORE_LOCAL_PX)
     keep[:n] = True
-    for rows, limit in ((sources, np.inf), (np.arange(n), CORE_LOCAL_PX)):
-        dist, pred = csgraph.dijkstra(graph, directed=True, indices=rows, limit=limit,
-                                      return_predecessors=True)
-        tree, dst = np.nonzero(np.isfinite(dist[:, :n]))
-        flat = mark_paths(pred.reshape(-1), graph.shape[0], rows, tree, dst)
-        keep[flat % graph.shape[0]] = True
     idx = np.nonzero(keep)[0]
     return xy2[idx], graph[idx][:, idx]
 
