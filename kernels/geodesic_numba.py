@@ -230,3 +230,45 @@ def taut_rows(skip, skip_t, xy2, first, pred, wanted, anchors, lengths):
                 g[v] = base + 0.5 * math.hypot(xy2[v, 0] - xy2[bend, 0], xy2[v, 1] - xy2[bend, 1])
                 stamp[v] = s
             lengths[s, j] = g[j]
+
+
+@nb.njit(**_JIT)
+def corner_edges(ij, quad9, tangent, radius2, bucket, start, n_cols, lo, hi, skip, skip_t):
+    """The free, taut corner pairs (p, q) within squared distance ``radius2``, for p in
+    ``lo..hi-1`` < q (int64 (m, 2)). Corners come sorted by ``bucket`` (row-major squares at
+    least the radius wide, ``n_cols`` a row; ``start[b]``: where bucket b begins), so each
+    pair is met once, from its first corner: the rest of its own bucket, the next bucket of
+    its row and three of the next row. Taut: ``tangent[quad9[p] + d]`` at both ends, ``d`` the
+    sign code ``3 sign(dy) + sign(dx) + 4`` of the direction leaving the corner."""
+    n_buckets = start.shape[0] - 1
+    out = np.empty((1024, 2), dtype=np.int64)
+    m = 0
+    for p in range(lo, hi):
+        yp, xp = ij[p, 0], ij[p, 1]
+        b0 = bucket[p]
+        br, bc = b0 // n_cols, b0 % n_cols
+        for k in range(5):
+            if k == 0:
+                first, last = p + 1, start[b0 + 1]
+            else:
+                r, c = (br, bc + 1) if k == 1 else (br + 1, bc + k - 3)
+                if c < 0 or c >= n_cols or r * n_cols + c >= n_buckets:
+                    continue
+                first, last = start[r * n_cols + c], start[r * n_cols + c + 1]
+            for q in range(first, last):
+                dy, dx = ij[q, 0] - yp, ij[q, 1] - xp
+                if float(dy * dy + dx * dx) > radius2:
+                    continue
+                d = 4 + (3 if dy > 0 else -3 if dy < 0 else 0) + (1 if dx > 0 else -1 if dx < 0 else 0)
+                if not (tangent[quad9[p] + d] and tangent[quad9[q] + 8 - d]):
+                    continue
+                if not segment_free2(skip, skip_t, 2 * yp, 2 * xp, 2 * ij[q, 0], 2 * ij[q, 1]):
+                    continue
+                if m == out.shape[0]:
+                    grown = np.empty((2 * m, 2), dtype=np.int64)
+                    for t in range(m):
+                        grown[t, 0], grown[t, 1] = out[t, 0], out[t, 1]
+                    out = grown
+                out[m, 0], out[m, 1] = p, q
+                m += 1
+    return out[:m].copy()

@@ -7,9 +7,8 @@ from scipy.spatial import cKDTree
 
 from gridplan.geodesic._corners import Corners
 from gridplan.geodesic._trees import run_sliced
-from gridplan.kernels.geodesic_numba import segments_free_pairs
+from gridplan.kernels.geodesic_numba import corner_edges, segments_free_pairs
 
-_CHUNK_PAIRS = 1 << 21
 _PRUNE_PASSES = 3
 _POINT_NEIGHBOURS = 32  # each point also tries its nearest corners beyond the radius
 
@@ -32,12 +31,27 @@ _SIGNS = np.array([(y, x) for y in (-1, 0, 1) for x in (-1, 0, 1)])
 _TANGENT = tangent(_SIGNS[:, None, :], _SIGNS[None, :, :]).ravel()
 
 
-def _tangent_both(corners: Corners, ia: np.ndarray, ib: np.ndarray) -> np.ndarray:
-    """``tangent`` at both ends of the corner pairs (ia, ib), by table look-up."""
-    y, x = (np.ascontiguousarray(corners.ij[:, c], dtype=np.int32) for c in (0, 1))
-    quad9 = 9 * _sign_code(*corners.quadrant.astype(np.int32).T)
-    d = _sign_code(y[ib] - y[ia], x[ib] - x[ia])
-    return _TANGENT[quad9[ia] + d] & _TANGENT[quad9[ib] + 8 - d]
+def _corner_pairs(blocked, blocked_t, corners: Corners, radius_px: float) -> np.ndarray:
+    """The free corner pairs (int64 (m, 2), corner indices) taut at both ends, within
+    ``radius_px`` (numba: corners bucketed in squares of the radius, slices in threads)."""
+    if corners.ij.shape[0] < 2:
+        return np.zeros((0, 2), np.int64)
+    side = int(min(np.ceil(radius_px), corners.ij.max() + 1))
+    n_cols = int(corners.ij[:, 1].max()) // side + 1
+    bucket_of = (corners.ij[:, 0] // side) * n_cols + corners.ij[:, 1] // side
+    order = np.argsort(bucket_of, kind="stable")
+    bucket = np.ascontiguousarray(bucket_of[order], dtype=np.int64)
+    start = np.searchsorted(bucket, np.arange(int(bucket[-1]) + 2)).astype(np.int64)
+    ij = np.ascontiguousarray(corners.ij[order], dtype=np.int64)
+    quad9 = (9 * _sign_code(*corners.quadrant[order].astype(np.int64).T)).astype(np.int64)
+    parts = {}
+
+    def work(lo, hi):
+        parts[lo] = corner_edges(ij, quad9, _TANGENT, float(radius_px) ** 2, bucket, start,
+                                 n_cols, lo, hi, blocked, blocked_t)
+
+    run_sliced(ij.shape[0], work)
+    return order[np.concatenate([parts[lo] for lo in sorted(parts)])]
 
 
 def _free_pairs(blocked, blocked_t, xy2, a, b):
@@ -79,15 +93,6 @@ def _drop_dead_ends(e: np.ndarray, xy2: np.ndarray, quad: np.ndarray, n: int) ->
     return e
 
 
-def _all_pairs_blocks(k: int):
-    """All pairs (a < b) of k corners, a block of rows at a time."""
-    rows = max(1, _CHUNK_PAIRS // k)
-    for s in range(0, k, rows):
-        ia, ib = np.meshgrid(np.arange(s, min(s + rows, k)), np.arange(k), indexing="ij")
-        upper = ib > ia
-        yield ia[upper], ib[upper]
-
-
 def build_graph(blocked, blocked_t, points2: np.ndarray, corners: Corners, radius_px: float,
                 point_radius_px: float = np.inf):
     """Node coordinates (doubled ints: points first, then the corners that have edges) and the
@@ -105,30 +110,24 @@ def build_graph(blocked, blocked_t, points2: np.ndarray, corners: Corners, radiu
         a, b = np.triu_indices(n, 1)
     edges.append(_free_pairs(blocked, blocked_t, xy2, a, b))
     # point - corner: taut at the corner, within radius_px (or among the nearest corners)
-    tree = cKDTree(corners.ij) if k else None
     if k:
         if np.isfinite(radius_px):
+            tree = cKDTree(corners.ij)
             ball = tree.query_ball_point(points2 / 2.0, radius_px)
             _, knn = tree.query(points2 / 2.0, k=min(_POINT_NEIGHBOURS, k))
-            pc = np.unique(np.concatenate([
-                np.stack([np.repeat(np.arange(n), [len(c) for c in ball]),
-                          np.concatenate([np.asarray(c, np.int64) for c in ball])], axis=1),
-                np.stack([np.repeat(np.arange(n), knn.reshape(n, -1).shape[1]),
-                          knn.ravel()], axis=1)]), axis=0)
-            pa, cb = pc[:, 0], pc[:, 1]
+            pair = np.sort(np.concatenate([  # point * k + corner
+                np.repeat(np.arange(n), [len(c) for c in ball]) * k
+                + np.concatenate([np.asarray(c, np.int64) for c in ball]),
+                np.repeat(np.arange(n), knn.reshape(n, -1).shape[1]) * k + knn.ravel()]))
+            pair = pair[np.r_[True, pair[1:] != pair[:-1]]]  # each once (np.unique: slower)
+            pa, cb = np.divmod(pair, k)
         else:
             pa, cb = (g.ravel() for g in np.meshgrid(np.arange(n), np.arange(k), indexing="ij"))
         ok = tangent(quad[cb], xy2[pa] - xy2[n + cb])
         edges.append(_free_pairs(blocked, blocked_t, xy2, pa[ok], n + cb[ok]))
     # corner - corner: taut at both ends, within radius_px of each other
     if k > 1:
-        if np.isfinite(radius_px):
-            blocks = [tree.query_pairs(radius_px, output_type="ndarray").T]
-        else:
-            blocks = _all_pairs_blocks(k)
-        for ia, ib in blocks:
-            ok = _tangent_both(corners, ia, ib)
-            edges.append(_free_pairs(blocked, blocked_t, xy2, n + ia[ok], n + ib[ok]))
+        edges.append(n + _corner_pairs(blocked, blocked_t, corners, radius_px))
     e = _drop_dead_ends(np.concatenate(edges), xy2, quad, n)
     used = np.zeros(n + k, dtype=bool)  # corners without edges leave the graph
     used[:n] = True
