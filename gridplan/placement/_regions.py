@@ -20,6 +20,7 @@ class Region:
     r0: int
     c0: int
     mask: np.ndarray
+    connected_at: int = -1  # changes logged when the mask was last one component (-1: unknown)
 
     @property
     def area(self) -> int:
@@ -49,3 +50,35 @@ def components(mask: np.ndarray, r0: int = 0, c0: int = 0) -> list[Region]:
         x, y, w, h = stats[i, :4]
         out.append(Region(r0 + int(y), c0 + int(x), labels[y : y + h, x : x + w] == i))
     return out
+
+
+def still_one(region: Region, boxes, margin: int) -> bool:
+    """Whether ``region.mask``, one 8-connected component before the cells it lost in ``boxes``
+    (map ``(r0, r1, c0, c1)``) were taken out, is so still: True when its cells next to the
+    boxes are joined within the boxes grown by ``margin`` (each part of a split has such a
+    cell: the old component's paths left it through a removed cell). False: not known.
+
+    >>> m = np.ones((3, 40), bool); m[:, 20] = False  # column 20 was taken out
+    >>> still_one(Region(0, 0, m), [(0, 3, 20, 21)], 2), still_one(Region(0, 0, m[:2]), [(2, 3, 0, 5)], 2)
+    (False, True)
+    """
+    h, w = region.mask.shape
+    near, grown = [], []
+    for r0, r1, c0, c1 in boxes:
+        r0, r1, c0, c1 = r0 - region.r0, r1 - region.r0, c0 - region.c0, c1 - region.c0
+        box = (max(r0 - 1, 0), min(r1 + 1, h), max(c0 - 1, 0), min(c1 + 1, w))
+        if box[0] >= box[1] or box[2] >= box[3] or not region.mask[box[0]:box[1], box[2]:box[3]].any():
+            continue  # the region has no cell next to this box
+        near.append(box)
+        grown.append((max(r0 - margin, 0), min(r1 + margin, h), max(c0 - margin, 0), min(c1 + margin, w)))
+    if not near:
+        return bool(region.mask.any())
+    a0, a1 = min(b[0] for b in grown), max(b[1] for b in grown)
+    b0, b1 = min(b[2] for b in grown), max(b[3] for b in grown)
+    if (a1 - a0) * (b1 - b0) * 4 > h * w:
+        return False  # as dear as the whole region's components
+    sub = np.ascontiguousarray(region.mask[a0:a1, b0:b1]).view(np.uint8)
+    _, labels = cv2.connectedComponents(sub, connectivity=8, ltype=cv2.CV_32S)
+    found = np.concatenate([labels[r0 - a0:r1 - a0, c0 - b0:c1 - b0].ravel() for r0, r1, c0, c1 in near])
+    found = np.unique(found[found > 0])
+    return len(found) == 1 or (len(found) == 0 and bool(region.mask.any()))

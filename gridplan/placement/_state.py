@@ -83,6 +83,7 @@ class CoverState(WindowGeometry):
         self.windows: list[np.ndarray] = []
         self._guard_index: dict[tuple[int, int], int] = {}
         self.deferred: list[tuple[int, int]] = []
+        self.changed: list[tuple[int, int, int, int]] = []  # (r0, r1, c0, c1): where uncovered shrank
 
     def cspace_cells_seeing(self, rc, window=None) -> np.ndarray:
         """Configuration-space cells (int (n, 2)) that the kernel says see cell ``rc``
@@ -132,5 +133,6 @@ class CoverState(WindowGeometry):
     def _remove(self, rc, window):
         ms, ws = self.clip(rc)
         self.uncovered[ms] &= ~window[ws]
+        self.changed.append((ms[0].start, ms[0].stop, ms[1].start, ms[1].stop))
         grown, _ = self.clip(rc, self.radius_px + 1)
         self.border[grown] = border_of(self.uncovered, grown)

@@ -32,7 +32,7 @@ import cv2
 import numpy as np
 
 from gridplan.placement._bp_rules import arc_rule, path_rule, small_region_rule
-from gridplan.placement._regions import components
+from gridplan.placement._regions import components, still_one
 from gridplan.placement._registry import register
 from gridplan.placement._state import CoverState, border_of
 from gridplan.placement.params import DEFAULT_MAX_D_B_M, BPParams  # noqa: F401  (re-export; defined without JAX)
@@ -76,17 +76,19 @@ def _cover_regions(state: CoverState, phase_mask: np.ndarray, rng, params: BPPar
     """Cover the uncovered cells of ``phase_mask`` region by region (parts that split off are
     pushed back and covered on their own)."""
     small_area = params.small_region_factor * math.pi * state.range_px**2
-    stack = components(state.uncovered & phase_mask)
+    stack = _one_each(components(state.uncovered & phase_mask), state)
     stack = [stack[i] for i in rng.permutation(len(stack))]
     while stack:
         region = stack.pop()
         region.mask &= state.uncovered[region.box]
         if region.area < params.crumb_cells:  # so is every part of it: all left to the crumbs
             continue
-        parts = components(region.mask, region.r0, region.c0)
-        if len(parts) != 1:
-            stack.extend(parts)
-            continue
+        if region.connected_at < 0 or not still_one(region, state.changed[region.connected_at:], state.radius_px):
+            parts = _one_each(components(region.mask, region.r0, region.c0), state)
+            if len(parts) != 1:
+                stack.extend(parts)
+                continue
+        region.connected_at = len(state.changed)
         before = region.area
         if before < params.crumb_cells:
             continue
@@ -101,6 +103,13 @@ def _cover_regions(state: CoverState, phase_mask: np.ndarray, rng, params: BPPar
             border[region.box] = border_of(region.mask)
             rds_step(state, random_cell(border, rng), rng, params.k)
         stack.append(region)
+
+
+def _one_each(parts, state: CoverState):
+    """Fresh components, marked as one component each as of the state's change log."""
+    for part in parts:
+        part.connected_at = len(state.changed)
+    return parts
 
 
 class BP:
