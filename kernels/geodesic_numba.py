@@ -23,7 +23,6 @@ Every kernel releases the GIL: the host runs slices of the sources in threads.
 """
 from __future__ import annotations
 
-import heapq
 import math
 
 import numba as nb

@@ -7,6 +7,7 @@ Modules, in the order the stage runs them:
 - ``_corners``: the convex corners of the blocked region (the graph's extra nodes);
 - ``_visgraph``: the visibility graph over points and corners (all pairs, or within a radius);
 - ``matrix``: Dijkstra from every point, the core graph on big maps, ``GeodesicResult``;
+- ``_trees``: the Dijkstra rows (``gridplan.kernels.geodesic_numba``), slices in threads;
 - ``_shortcut``: shortest-path trees pulled taut from their roots (radius mode);
 - ``_fallback``: string-pulled grid paths for pairs the reduced graph cannot connect.
 
