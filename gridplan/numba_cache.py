@@ -21,7 +21,7 @@ import time
 # the kernel modules holding ``@njit(cache=True)`` kernels (tests/test_numba_cache.py checks
 # that the list names every one of them)
 CACHED_MODULES = ("exact", "geodesic_numba", "gridpath", "minmax_ls", "open_moves", "open_path", "ruin_recreate",
-                  "som_numba", "tsp", "two_opt", "visibility_numba")
+                  "shadow", "som_numba", "tsp", "two_opt", "visibility_numba")
 # those a plan compiles (the open-route kernels are the re-plan's; the geodesic's radius-mode
 # kernels compile only on maps of many corners): a default plan on an empty cache leaves every
 # kernel of these compiled (measured), so the first-run line is said once
