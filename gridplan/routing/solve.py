@@ -23,7 +23,7 @@ from gridplan.kernels.tsp import improve_route, minmax_lower_bound
 log = logging.getLogger(__name__)
 SEARCH_KICKS = 2
 SOM_SHARE = 0.25   # of a time limit, for the SOM seeds with their 2-opt and moves (docs/decisions.md)
-SOM_S_PER_GUARD2 = 4e-7   # one numba SOM seed's seconds per guard squared (2-5e-7 on the 2-core VM)
+SOM_S_PER_GUARD2 = 4e-7   # one SOM seed with its 2-opt and moves, s per guard^2 (3.5e-7: 1934 guards, 2-core VM)
 
 
 def _best(routes_per_seed, dist, docks, seeds) -> RouteSet:
