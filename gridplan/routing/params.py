@@ -84,7 +84,7 @@ class SearchParams:
 
     enabled: bool = True
     starts: int = 2
-    iters_per_guard: int = 1000
+    iters_per_guard: int = 500
     patience_per_guard: int = 250
     min_patience: int = 1000
     neighbours: int = 40
