@@ -222,3 +222,25 @@ def test_compiled_local_search_equals_the_reference(k):
         b = minmax_local_search_reference(routes, d, 0, params, nearest=near)
         assert a[0] == b[0]
         np.testing.assert_allclose(a[1], b[1])
+
+
+def test_nearest_points_is_the_stable_sort_of_each_row():
+    """The partition per row gives what a stable sort of each row gives: nearest first, ties
+    (integer lengths, unreachable pairs) by index, the point itself and the docks left out."""
+    from gridplan.routing.local_search import nearest_points
+
+    rng = np.random.default_rng(0)
+    for trial in range(60):
+        N, k = int(rng.integers(3, 300)), int(rng.integers(1, 40))
+        d = rng.integers(0, 6, (N, N)).astype(float) if trial % 2 else rng.random((N, N))
+        d[rng.random((N, N)) < 0.05] = np.inf
+        docks = rng.choice(N, size=int(rng.integers(1, 4)), replace=False)
+        is_dock = np.zeros(N, bool)
+        is_dock[docks] = True
+        keep = N - 1 - len(docks)
+        if not 1 <= k < keep:
+            continue
+        order = np.argsort(d, axis=1, kind="stable")
+        others = (order != np.arange(N)[:, None]) & ~is_dock[order]
+        want = np.take_along_axis(order, np.argsort(~others, axis=1, kind="stable")[:, :k], axis=1)
+        assert (nearest_points(d, docks, k) == want).all()
