@@ -232,14 +232,22 @@ WINDOW_BATCH = 64
 # seed's routes; the cost matrix and its copies per pair of points (issue 30: not fitted)
 _BYTES_PER_SEED_POINT = 400.0
 _BYTES_PER_POINT_PAIR = 40.0
+# the guards' path lengths and routing at once, per pair of guards: the geodesic's trees and
+# matrices, the cost matrix, neighbour lists (the 400 m floor's 8149 guards: 3.6 GiB above the
+# cell terms); and the free area a guard takes, per range squared, to guess the guards before
+# placement (generated offices: 0.73-0.77; cluttered scans take more guards, with small n^2)
+_BYTES_PER_GUARD_PAIR = 60.0
+GUARD_AREA_PER_RANGE2 = 0.7
 
 
-def estimate_memory_bytes(shape, range_px: float, factor: int = 1, batch: int = WINDOW_BATCH) -> float:
+def estimate_memory_bytes(shape, range_px: float, factor: int = 1, batch: int = WINDOW_BATCH,
+                          n_guards: float = 0.0) -> float:
     """Rough peak memory of a plan on a map of ``shape`` cells at ``range_px`` (map cells),
     planning at ``factor``: per-cell arrays of the map and of the planning grid, the exact
-    offset table (about pi R^2 offsets x 1.5 R crossed cells) of the placement's range, and a
+    offset table (about pi R^2 offsets x 1.5 R crossed cells) of the placement's range, a
     ``batch`` of visibility windows at the map's range (repair) and at the planning grid's
-    (placement); the certificate's shadow casting needs one window and its O(R^2) intervals."""
+    (placement; the certificate's shadow casting needs one window and its O(R^2) intervals),
+    and the path lengths and routes of ``n_guards`` guards (a guess before placement)."""
     def table(R):
         return math.pi * R * R * (1.5 * R + 2) * _BYTES_PER_TABLE_ENTRY
 
@@ -249,7 +257,23 @@ def estimate_memory_bytes(shape, range_px: float, factor: int = 1, batch: int = 
     n = float(shape[0]) * float(shape[1])
     R = math.floor(range_px)
     tables = table(math.floor(range_px / factor)) + windows(R) + (windows(R // factor) if factor > 1 else 0.0)
-    return _BASE_BYTES + _BYTES_PER_FINE_CELL * n + _BYTES_PER_PLAN_CELL * n / (factor * factor) + tables
+    return (_BASE_BYTES + _BYTES_PER_FINE_CELL * n + _BYTES_PER_PLAN_CELL * n / (factor * factor) + tables
+            + _BYTES_PER_GUARD_PAIR * float(n_guards) ** 2)
+
+
+def check_guard_memory(n_points: int, budget_gib: float | None) -> float:
+    """The guards' path lengths and routing in GiB, once placement has counted them;
+    ``ParamError`` naming the figure when it exceeds ``budget_gib`` (None: no check).
+
+    >>> round(check_guard_memory(8000, 8.0), 2)
+    3.58
+    """
+    need = _BYTES_PER_GUARD_PAIR * float(n_points) ** 2 / GIB
+    if budget_gib is not None and need > budget_gib:
+        raise ParamError(
+            f"{n_points} guards: their path lengths and routes need about {need:.1f} GiB, more than "
+            f"memory_budget_gib={budget_gib:g}; raise memory_budget_gib, or use a longer range (fewer guards)")
+    return need
 
 
 def check_routing_memory(n_points: int, seeds: int, budget_gib: float | None, robots: int = 1) -> float:
@@ -268,9 +292,10 @@ def check_routing_memory(n_points: int, seeds: int, budget_gib: float | None, ro
     return need
 
 
-def check_memory(shape, range_px: float, factor: int, budget_gib: float | None, source: str = "map") -> float:
+def check_memory(shape, range_px: float, factor: int, budget_gib: float | None, source: str = "map",
+                 n_guards: float = 0.0) -> float:
     """The estimate in GiB; ``ParamError`` when it exceeds ``budget_gib`` (None: no check)."""
-    need = estimate_memory_bytes(shape, range_px, factor) / GIB
+    need = estimate_memory_bytes(shape, range_px, factor, n_guards=n_guards) / GIB
     if budget_gib is not None and need > budget_gib:
         H, W = shape
         raise ParamError(

@@ -18,7 +18,7 @@ import numpy as np
 
 from gridplan.alerts import plan_warnings
 from gridplan.cleanup import map_cleanup
-from gridplan.coarse import (CoarseGeodesic, CoarsePlan, check_memory, check_routing_memory, coarse_distances,
+from gridplan.coarse import (GUARD_AREA_PER_RANGE2, CoarseGeodesic, CoarsePlan, check_guard_memory, check_memory, check_routing_memory, coarse_distances,
                              make_coarse, place_coarse, planning_factor)
 from gridplan.compile_cache import compile_seconds, enable_default
 from gridplan.errors import GridplanError
@@ -147,7 +147,9 @@ def memory_estimate_gib(grid: GridMap, params: PlanParams, *, check: bool = Fals
     ``params.memory_budget_gib``."""
     factor = planning_factor(grid.shape, grid.resolution_m, params.cell_m, params.max_cells)
     range_px = min(params.range_m / grid.resolution_m, float(np.hypot(*grid.shape)))
-    return check_memory(grid.shape, range_px, factor, params.memory_budget_gib if check else None, str(grid.source))
+    guards = float(grid.free.sum()) / (GUARD_AREA_PER_RANGE2 * range_px ** 2)     # a guess before placement
+    return check_memory(grid.shape, range_px, factor, params.memory_budget_gib if check else None, str(grid.source),
+                        n_guards=guards)
 
 
 def planning_grid(ws: Workspace, params: PlanParams) -> CoarsePlan | None:
@@ -174,6 +176,7 @@ def place_guards(ws: Workspace, params: PlanParams, seed: int, planning: CoarseP
     docks_rc, robot_dock = dock_points(ws, params.robots)
     docks_rc = np.asarray(docks_rc, np.int64).reshape(-1, 2)
     points_rc = np.vstack([docks_rc, placement.guards_rc])
+    check_guard_memory(len(points_rc), params.memory_budget_gib)     # before the path lengths start
     if planning is not None:
         dock_anchors, dock_ok = planning.anchors(docks_rc[1:])
         if ok.all() and dock_ok.all():
