@@ -95,9 +95,10 @@ def _non_negative(name, value) -> float:
 
 def opening_side_px(clean_m: float, resolution_m: float) -> int:
     """The opening square's side in cells: ``clean_m`` rounded to cells, at least 1 (= off).
+    Halves round up as floating point has them: 0.15 / 0.1 is 1.4999..., so 1 cell (off).
 
     >>> opening_side_px(0.15, 0.05), opening_side_px(0.15, 0.1), opening_side_px(0.0, 0.05)
-    (3, 2, 1)
+    (3, 1, 1)
     """
     return max(1, int(math.floor(clean_m / resolution_m + 0.5)))
 
