@@ -50,7 +50,8 @@ class KernelState:
 
 
 def cached_kernels(modules=CACHED_MODULES) -> list:
-    """Every numba dispatcher with an on-disk cache in the kernel ``modules`` (one per function)."""
+    """Every numba dispatcher with an on-disk cache in the kernel ``modules`` (one per function),
+    but those inlined into their callers (``inline="always"``: compiled inside them, never alone)."""
     from numba.core.registry import CPUDispatcher
 
     kernels = []
@@ -58,7 +59,7 @@ def cached_kernels(modules=CACHED_MODULES) -> list:
         module = importlib.import_module(f"gridplan.kernels.{name}")
         for value in vars(module).values():
             if isinstance(value, CPUDispatcher) and value._cache.__class__.__name__ != "NullCache" \
-                    and value.__module__ == module.__name__:
+                    and value.__module__ == module.__name__ and value.targetoptions.get("inline") != "always":
                 kernels.append(value)
     return kernels
 
