@@ -61,9 +61,9 @@ class _VersionAction(argparse.Action):
     def __call__(self, parser, namespace, values, option_string=None):
         with _signals_held():            # numba's extensions load here
             from gridplan._version import __version__
-            from gridplan.numba_cache import kernel_state
+            from gridplan.numba_cache import PLAN_MODULES, kernel_state
 
-            state = kernel_state()
+            state = kernel_state(PLAN_MODULES)     # a plan's kernels (a re-plan's compile on first use)
         print(f"gridplan {__version__}; {state.describe()}")
         parser.exit(0)
 
@@ -443,13 +443,13 @@ def _cmd_info(args) -> int:
 
         from gridplan.cleanup import map_cleanup
         from gridplan.maps import load_map
-        from gridplan.numba_cache import kernel_state
+        from gridplan.numba_cache import PLAN_MODULES, kernel_state
         from gridplan.outputs import atomic_write
         from gridplan.params import MapParams, PlanParams
         from gridplan.plot import DROPPED_RGB, SPECK_RGB, plot_map, plot_region_numbers
         from gridplan.workspace import make_workspace
 
-        kernels = kernel_state()    # numba's extensions load here
+        kernels = kernel_state(PLAN_MODULES)    # numba's extensions load here
     map_params = MapParams(**_map_overrides(args))
     grid = load_map(args.map, resolution_m=map_params.resolution_m)
     cleanup = map_cleanup(grid, PlanParams(map=map_params))

@@ -23,9 +23,11 @@ import time
 CACHED_MODULES = ("exact", "geodesic_numba", "gridpath", "minmax_ls", "open_moves", "open_path", "ruin_recreate",
                   "shadow", "som_numba", "tsp", "two_opt", "visibility_numba")
 # those a plan compiles (the open-route kernels are the re-plan's; the geodesic's radius-mode
-# kernels compile only on maps of many corners): a default plan on an empty cache leaves every
-# kernel of these compiled (measured), so the first-run line is said once
-PLAN_MODULES = tuple(m for m in CACHED_MODULES if not m.startswith("open_") and m != "geodesic_numba")
+# kernels compile only on maps of many corners, the shadow's whole window only when a plan
+# repairs): a default plan on an empty cache leaves every kernel of these compiled (measured on
+# a fresh clone), so the first-run line is said once
+PLAN_MODULES = tuple(m for m in CACHED_MODULES
+                     if not m.startswith("open_") and m not in ("geodesic_numba", "shadow"))
 FIRST_RUN_NOTE = ("compiling the CPU kernels once after install (numba), about 40 s on 2 cores; "
                   "later runs start at once")
 
