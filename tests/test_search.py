@@ -186,3 +186,12 @@ def test_no_som_seed_when_one_would_spend_its_share(monkeypatch, tmp_path):
     assert "no SOM seed ran" in p.note and "paper" not in longest
     write_plan(p, tmp_path, formats=("json", "csv"))
     assert json.loads((tmp_path / "plan.json").read_text())["longest_paper_m"] is None
+
+
+def test_a_search_cut_short_by_the_limit_says_a_longer_one_would_help():
+    """A limit that leaves the search a few iterations a guard: the note asks for a longer one."""
+    xy = np.random.default_rng(6).uniform(0, 100, (300, 2))
+    res = solve_minmax(xy, m=3, seeds=1, params=RoutingParams(time_limit_s=0.05))
+    assert res.stopped_by == "budget" and res.search_iterations < 50 * 299
+    assert "a longer time limit (--time-limit) would likely shorten the routes" in res.note
+    assert "--time-limit" not in solve_minmax(xy, m=3, seeds=1, params=RoutingParams(time_limit_s=None)).note

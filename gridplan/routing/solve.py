@@ -23,6 +23,7 @@ from gridplan.kernels.tsp import improve_route, minmax_lower_bound
 log = logging.getLogger(__name__)
 SEARCH_KICKS = 2
 SOM_SHARE = 0.25   # of a time limit, for the SOM seeds with their 2-opt and moves (docs/decisions.md)
+SHORT_SEARCH_PER_GUARD = 50   # fewer iterations a guard under a time limit: the note says the limit was short
 SOM_S_PER_GUARD2 = 4e-7   # one SOM seed with its 2-opt and moves, s per guard^2 (3.5e-7: 1934 guards, 2-core VM)
 
 
@@ -169,6 +170,10 @@ def solve_minmax(points, *, depot=0, m: int, seeds=1, distances=None,
     if skip_som:
         note = (f"no SOM seed ran: one would take about {SOM_S_PER_GUARD2 * len(guards) ** 2:.0f} s on "
                 f"{len(guards)} guards, more than {SOM_SHARE:.0%} of the time limit; no paper (SOM + 2-opt) figure")
+    if params.search.enabled and stopped_by == "budget" and iterations < SHORT_SEARCH_PER_GUARD * len(guards):
+        short = (f"the search ran {iterations} iterations for {len(guards)} guards in the time limit "
+                 f"({params.time_limit_s:g} s): a longer time limit (--time-limit) would likely shorten the routes")
+        note = f"{note}; {short}" if note else short
     result = MinMaxResult(paper_set, improved_set, int(docks[0]), seeds, bound, note, kind, constructor, rf_longest,
                           docks=tuple(docks.tolist()), timings_s=clock.spent(), stopped_by=stopped_by,
                           search_iterations=iterations)
