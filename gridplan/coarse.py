@@ -229,14 +229,13 @@ _BASE_BYTES = 0.6 * GIB
 _BYTES_PER_WINDOW_CELL = 3.0
 WINDOW_BATCH = 64
 # routing: per seed and point the SOM's rings (2 neurons a point), its vmapped scores and the
-# seed's routes; the cost matrix and its copies per pair of points (issue 30: not fitted)
+# seed's routes (issue 30: not fitted); per pair of points the path lengths and routing at once:
+# the geodesic's trees and matrices, the cost matrix, neighbour lists (the 400 m floor's 8149
+# guards: 3.6 GiB above the cell terms); and the free area a guard takes, per range squared, to
+# guess the guards before placement (generated offices: 0.73-0.77; cluttered scans take more
+# guards, with small n^2)
 _BYTES_PER_SEED_POINT = 400.0
-_BYTES_PER_POINT_PAIR = 40.0
-# the guards' path lengths and routing at once, per pair of guards: the geodesic's trees and
-# matrices, the cost matrix, neighbour lists (the 400 m floor's 8149 guards: 3.6 GiB above the
-# cell terms); and the free area a guard takes, per range squared, to guess the guards before
-# placement (generated offices: 0.73-0.77; cluttered scans take more guards, with small n^2)
-_BYTES_PER_GUARD_PAIR = 60.0
+_BYTES_PER_POINT_PAIR = 60.0
 GUARD_AREA_PER_RANGE2 = 0.7
 
 
@@ -258,37 +257,25 @@ def estimate_memory_bytes(shape, range_px: float, factor: int = 1, batch: int = 
     R = math.floor(range_px)
     tables = table(math.floor(range_px / factor)) + windows(R) + (windows(R // factor) if factor > 1 else 0.0)
     return (_BASE_BYTES + _BYTES_PER_FINE_CELL * n + _BYTES_PER_PLAN_CELL * n / (factor * factor) + tables
-            + _BYTES_PER_GUARD_PAIR * float(n_guards) ** 2)
-
-
-def check_guard_memory(n_points: int, budget_gib: float | None) -> float:
-    """The guards' path lengths and routing in GiB, once placement has counted them;
-    ``ParamError`` naming the figure when it exceeds ``budget_gib`` (None: no check).
-
-    >>> round(check_guard_memory(8000, 8.0), 2)
-    3.58
-    """
-    need = _BYTES_PER_GUARD_PAIR * float(n_points) ** 2 / GIB
-    if budget_gib is not None and need > budget_gib:
-        raise ParamError(
-            f"{n_points} guards: their path lengths and routes need about {need:.1f} GiB, more than "
-            f"memory_budget_gib={budget_gib:g}; raise memory_budget_gib, or use a longer range (fewer guards)")
-    return need
+            + _BYTES_PER_POINT_PAIR * float(n_guards) ** 2)
 
 
 def check_routing_memory(n_points: int, seeds: int, budget_gib: float | None, robots: int = 1) -> float:
-    """The routing's estimated memory in GiB (``seeds`` batched over ``n_points`` points, docks
-    and guards); ``ParamError`` naming the figure when it exceeds ``budget_gib`` (None: no check).
+    """The estimated memory in GiB of the path lengths between ``n_points`` points (docks and
+    guards) and of routing ``seeds`` over them; ``ParamError`` naming the figure when it exceeds
+    ``budget_gib`` (None: no check). The plan checks it once the guards are placed, before the
+    path lengths start, and again for the seeds each routing runs.
 
     >>> round(check_routing_memory(200, 16, 8.0), 4)
-    0.0027
+    0.0034
     """
     need = (float(seeds) * (n_points + robots) * _BYTES_PER_SEED_POINT
             + float(n_points) ** 2 * _BYTES_PER_POINT_PAIR) / GIB
     if budget_gib is not None and need > budget_gib:
         raise ParamError(
-            f"routing {seeds} seeds over {n_points} points needs about {need:.1f} GiB, more than "
-            f"memory_budget_gib={budget_gib:g}; use fewer routings (--routings), or raise memory_budget_gib")
+            f"routing {seeds} seeds over {n_points} points needs about {need:.1f} GiB (with their path "
+            f"lengths), more than memory_budget_gib={budget_gib:g}; use fewer routings (--routings), a longer "
+            f"range (fewer guards), or raise memory_budget_gib")
     return need
 
 

@@ -18,8 +18,8 @@ import numpy as np
 
 from gridplan.alerts import plan_warnings
 from gridplan.cleanup import map_cleanup
-from gridplan.coarse import (GUARD_AREA_PER_RANGE2, CoarseGeodesic, CoarsePlan, check_guard_memory, check_memory, check_routing_memory, coarse_distances,
-                             make_coarse, place_coarse, planning_factor)
+from gridplan.coarse import (GUARD_AREA_PER_RANGE2, CoarseGeodesic, CoarsePlan, check_memory, check_routing_memory,
+                             coarse_distances, make_coarse, place_coarse, planning_factor)
 from gridplan.compile_cache import compile_seconds, enable_default
 from gridplan.errors import GridplanError
 from gridplan.geodesic import distance_matrix
@@ -176,7 +176,8 @@ def place_guards(ws: Workspace, params: PlanParams, seed: int, planning: CoarseP
     docks_rc, robot_dock = dock_points(ws, params.robots)
     docks_rc = np.asarray(docks_rc, np.int64).reshape(-1, 2)
     points_rc = np.vstack([docks_rc, placement.guards_rc])
-    check_guard_memory(len(points_rc), params.memory_budget_gib)     # before the path lengths start
+    n_points = len(points_rc)     # checked before the path lengths start, and again in route_guards
+    check_routing_memory(n_points, params.routings, params.memory_budget_gib, min(params.robots, n_points))
     if planning is not None:
         dock_anchors, dock_ok = planning.anchors(docks_rc[1:])
         if ok.all() and dock_ok.all():
@@ -331,7 +332,8 @@ def plan(map_or_path=None, params: PlanParams | None = None, *, progress: bool =
         certificate=certificate,
         # routing_seed: the best SOM seed; routes_from says whether its polished routes or the
         # route-first constructor's (seed-free) routes were kept
-        seeds={"seed": params.seed, "placement_seed": int(p_seed), "routing_seed": None if result.best_seed is None else int(result.best_seed),
+        seeds={"seed": params.seed, "placement_seed": int(p_seed),
+               "routing_seed": None if result.best_seed is None else int(result.best_seed),
                "routes_from": result.constructor,
                "placement_seeds": list(seeds), "routing_seeds": list(routing_seeds)},
         params=given.to_dict(),

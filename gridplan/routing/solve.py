@@ -166,20 +166,21 @@ def solve_minmax(points, *, depot=0, m: int, seeds=1, distances=None,
         stopped_by = "budget" if bound_cut or len(seeds) < asked else stopped_by    # (a skipped SOM too)
     finally:    # an exception in the polish leaves the bound's thread to end on its own
         bounding.shutdown(wait=False, cancel_futures=True)
-    note = "" if len(seeds) == asked else f"the time limit ran {len(seeds)} of {asked} routing seeds"
+    notes = []
+    idle = sum(1 for r in improved_set.routes if not r)
+    if idle:
+        notes.append(f"{idle} of {m} robots stay at {_home(depot)}")
     if skip_som:
-        note = (f"no SOM seed ran: one would take about {SOM_S_PER_GUARD2 * len(guards) ** 2:.0f} s on "
-                f"{len(guards)} guards, more than {SOM_SHARE:.0%} of the time limit; no paper (SOM + 2-opt) figure")
+        notes.append(f"no SOM seed ran: one would take about {SOM_S_PER_GUARD2 * len(guards) ** 2:.0f} s on "
+                     f"{len(guards)} guards, more than {SOM_SHARE:.0%} of the time limit; no paper (SOM + 2-opt) figure")
+    elif len(seeds) < asked:
+        notes.append(f"the time limit ran {len(seeds)} of {asked} routing seeds")
     if params.search.enabled and stopped_by == "budget" and iterations < SHORT_SEARCH_PER_GUARD * len(guards):
-        short = (f"the search ran {iterations} iterations for {len(guards)} guards in the time limit "
-                 f"({params.time_limit_s:g} s): a longer time limit (--time-limit) would likely shorten the routes")
-        note = f"{note}; {short}" if note else short
-    result = MinMaxResult(paper_set, improved_set, int(docks[0]), seeds, bound, note, kind, constructor, rf_longest,
-                          docks=tuple(docks.tolist()), timings_s=clock.spent(), stopped_by=stopped_by,
+        notes.append(f"the search ran {iterations} iterations for {len(guards)} guards in the time limit "
+                     f"({params.time_limit_s:g} s): a longer time limit (--time-limit) would likely shorten the routes")
+    result = MinMaxResult(paper_set, improved_set, int(docks[0]), seeds, bound, "; ".join(notes), kind, constructor,
+                          rf_longest, docks=tuple(docks.tolist()), timings_s=clock.spent(), stopped_by=stopped_by,
                           search_iterations=iterations)
-    if result.idle_robots:
-        idle = f"{result.idle_robots} of {m} robots stay at {_home(depot)}"
-        result = dataclasses.replace(result, note=f"{idle}; {note}" if note else idle)
     log.info("solve_minmax: n=%d m=%d seeds=%d paper %.4g improved %.4g (%s; lower bound %.4g, %s)", n, m,
              len(seeds), np.nan if paper_set is None else paper_set.longest, result.longest, constructor, bound, kind)
     return result
@@ -257,10 +258,10 @@ def _polish(improved, improved_set, dist, docks, depot, m, guards, nearest, para
             key = score(routes, dist, docks)
             if best_key is None or better(key, best_key):
                 final, constructor, best_key = tuple(tuple(int(g) for g in r) for r in routes), label, key
-        seeds_run = (improved_set.per_seed_longest, improved_set.best_seed, improved_set.per_seed_total) \
-            if improved_set is not None else (np.zeros(0), None, np.zeros(0))     # no SOM seed ran
-        improved_set = RouteSet(tuple(tuple(int(g) for g in r) for r in final),
-                                route_lengths(final, dist, docks), seeds_run[0], seeds_run[1], seeds_run[2])
+        per_seed = ((np.zeros(0), None, np.zeros(0)) if improved_set is None     # no SOM seed ran
+                    else (improved_set.per_seed_longest, improved_set.best_seed, improved_set.per_seed_total))
+        improved_set = RouteSet(tuple(tuple(int(g) for g in r) for r in final), route_lengths(final, dist, docks),
+                                *per_seed)
     return improved_set, constructor, rf_longest
 
 
