@@ -38,7 +38,6 @@ BUILDING_MIN_M2 = 4.0
 KINDS = ("interior", "exterior", "free")
 
 
-
 def component_of(mask: np.ndarray, rc) -> np.ndarray:
     """The 8-connected component of ``mask`` that holds cell ``rc`` (bool, same shape)."""
     _, labels = cv2.connectedComponents(np.ascontiguousarray(mask).view(np.uint8), connectivity=8,
@@ -58,6 +57,7 @@ def components(mask: np.ndarray) -> tuple[int, np.ndarray, np.ndarray]:
     n, labels = cv2.connectedComponents(np.ascontiguousarray(mask).view(np.uint8), connectivity=8,
                                         ltype=cv2.CV_32S)
     return n, labels, np.bincount(labels.ravel(), minlength=n)
+
 
 @dataclasses.dataclass(frozen=True)
 class Region:
